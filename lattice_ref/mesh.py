@@ -14,6 +14,8 @@ between them. Units are SI. Conventions (damage-law.md sections 1 and 4):
   of the L-specimen): polygon p has vertices ``polygon_vertices[polygon_offsets[p]:polygon_offsets[p+1]]``
   and belongs to facet ``polygon_facet[p]``. ``facet_area`` and ``facet_centroid`` are of the union.
 - ``support`` and ``load`` are particle index arrays (clamped, and displacement-driven particles).
+- ``info`` (JSON) holds at least ``specimen`` (name and all its parameters), ``seed``, ``l_min_m``
+  and ``load_direction`` (unit 3-vector in which the load particles are driven).
 """
 from __future__ import annotations
 
@@ -211,5 +213,5 @@ def regular_mesh(shape: tuple[int, int, int], spacing: float, jitter: float = 0.
         polygon_facet=np.arange(m),
         support=idx[:, 0, :].ravel(), load=idx[:, -1, :].ravel(),
         info={"specimen": {"name": "regular", "shape": list(shape), "spacing": h},
-              "seed": int(seed), "l_min_m": h},
+              "seed": int(seed), "l_min_m": h, "load_direction": [0.0, 1.0, 0.0]},
     )
