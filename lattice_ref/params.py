@@ -1,0 +1,56 @@
+"""Run parameters shared by both engines' command lines: ``--set name=value`` parsing and the
+material defaults of the paper (Květoň & Eliáš, section 3.1; from Ožbolt et al. 2015).
+
+Material names (SI): E [Pa], nu [-], ft [Pa], Gt [J/m^2], rho [kg/m^3], and the optional
+overrides fs, Gs, fc, Kc of damage-law.md 2.1, and shear_softening ("oas" or "energy", 2.7).
+Any other ``--set`` name must be a parameter of the chosen specimen.
+"""
+from __future__ import annotations
+
+MATERIAL_DEFAULTS = {"E": 32.2e9, "nu": 0.18, "ft": 3.12e6, "Gt": 35.5, "rho": 2210.0}
+MATERIAL_OPTIONAL = ("fs", "Gs", "fc", "Kc", "shear_softening")
+STRING_PARAMETERS = ("shear_softening",)
+
+
+def parse_value(name: str, text: str):
+    """A float, or the text itself for the parameters that take strings."""
+    if name in STRING_PARAMETERS:
+        return text
+    try:
+        return float(text)
+    except ValueError:
+        raise ValueError(f"parameter {name!r} needs a number, got {text!r}") from None
+
+
+def parse_set(items) -> dict:
+    """Turn ``["name=value", ...]`` into ``{name: value}`` (floats unless listed as strings)."""
+    out = {}
+    for item in items or ():
+        name, sep, text = item.partition("=")
+        name = name.strip()
+        if not sep or not name or not text.strip():
+            raise ValueError(f"--set expects name=value, got {item!r}")
+        out[name] = parse_value(name, text.strip())
+    return out
+
+
+def split_settings(settings: dict, specimen_parameters) -> tuple[dict, dict]:
+    """Split ``--set`` values into (material, specimen) dicts; unknown names are an error."""
+    material, specimen = dict(MATERIAL_DEFAULTS), {}
+    valid_specimen = set(specimen_parameters)
+    for name, value in settings.items():
+        if name in MATERIAL_DEFAULTS or name in MATERIAL_OPTIONAL:
+            material[name] = value
+        elif name in valid_specimen:
+            specimen[name] = value
+        else:
+            valid = sorted(set(MATERIAL_DEFAULTS) | set(MATERIAL_OPTIONAL) | valid_specimen)
+            raise ValueError(f"unknown parameter {name!r}; valid names: {', '.join(valid)}")
+    return material, specimen
+
+
+def make_law(material: dict, elastic: bool = False):
+    """The damage law (or its elastic variant) from macroscopic material parameters."""
+    from .material import DamageLaw, ElasticLaw
+    law_class = ElasticLaw if elastic else DamageLaw
+    return law_class.from_macro(**material)
