@@ -65,6 +65,8 @@ def write_results(out_dir: str, run_info: dict, response: dict, facets: dict, me
     run.setdefault("mesh", mesh.info)
     run.setdefault("versions", software_versions())
     damage = np.asarray(facets["damage"], dtype=float)
+    if damage.shape != (mesh.n_facets,):
+        raise ValueError(f"facet damage has shape {damage.shape}, the mesh has {mesh.n_facets} facets")
     opening = np.asarray(facets.get("crack_opening_m", np.zeros_like(damage)), dtype=float)
     arrays = {"damage": damage, "crack_opening_m": opening,
               "snapshot_time_s": np.asarray(facets.get("snapshot_time_s", np.zeros(0))),
