@@ -1,0 +1,42 @@
+"""The one-command setup and the CI contract: Debian's interpreter, quiet idempotent setup,
+and a test command that fails on a failing test and on "no tests"."""
+import os
+import re
+import subprocess
+
+ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+
+
+def _make(*args, **kwargs):
+    return subprocess.run(["make", "-s", "-C", ROOT, *args], capture_output=True, text=True,
+                          timeout=600, **kwargs)
+
+
+def test_makefile_names_debian_python():
+    text = open(os.path.join(ROOT, "Makefile")).read()
+    assert re.search(r"^PYTHON\s*:=\s*/usr/bin/python3\s*$", text, re.M)
+    # no recipe calls a bare python3 that could resolve to another interpreter on PATH
+    recipes = [line for line in text.splitlines() if line.startswith("\t")]
+    assert not [r for r in recipes if re.search(r"(^|\s)python3?\s", r)]
+
+
+def test_setup_is_quiet_when_everything_is_installed():
+    result = _make("setup")
+    assert result.returncode == 0, result.stderr
+    assert result.stdout.strip() == "" and result.stderr.strip() == ""
+
+
+def test_test_command_fails_on_failure_and_on_no_tests(tmp_path):
+    failing = tmp_path / "test_fails.py"
+    failing.write_text("def test_fails():\n    assert 1 == 2\n")
+    env = dict(os.environ, PYTEST_ADDOPTS="-p no:cacheprovider")
+    result = _make("test", f"PYTEST_ARGS={failing} --rootdir={tmp_path}", env=env)
+    assert result.returncode != 0 and "1 failed" in result.stdout
+    result = _make("test", "PYTEST_ARGS=-k no_test_has_this_name tests/test_params.py", env=env)
+    assert result.returncode != 0 and "deselected" in result.stdout
+
+
+def test_ci_runs_the_readme_test_command():
+    ci = open(os.path.join(ROOT, ".ci", "run")).read()
+    readme = open(os.path.join(ROOT, "README.md")).read()
+    assert "make test" in readme and re.search(r"^make test\s*$", ci, re.M)
