@@ -8,7 +8,9 @@ A results folder holds:
                     eps_N > 0), ``snapshot_time_s`` (k,) and ``snapshot_damage`` (k, m);
 - ``crack.vtp``     the facet polygons with cell arrays ``damage``, ``crack_opening_m`` and
                     ``facet`` (index), for ParaView;
-- ``force_displacement.png`` and ``crack_pattern.png``.
+- ``force_displacement.png`` and ``crack_pattern.png``;
+- ``mesh.npz`` and ``mesh.json``: the mesh the run used (lattice_ref.mesh), so that a folder is
+  self-contained.
 The folder is written atomically (temporary sibling folder, renamed when complete).
 """
 from __future__ import annotations
@@ -80,6 +82,7 @@ def write_results(out_dir: str, run_info: dict, response: dict, facets: dict, me
                    header=",".join(RESPONSE_COLUMNS), comments="", fmt="%.10e")
         np.savez_compressed(os.path.join(tmp, "facets.npz"), **arrays)
         write_crack_vtp(os.path.join(tmp, "crack.vtp"), mesh, damage, opening)
+        mesh._write(tmp, rho=run.get("material", {}).get("rho", float("nan")))
         if figures:
             plot_force_displacement(os.path.join(tmp, "force_displacement.png"), response, run)
             plot_crack_pattern(os.path.join(tmp, "crack_pattern.png"), mesh, damage, run)

@@ -23,7 +23,8 @@ def test_write_and_read_back(tmp_path):
     out = tmp_path / "run"
     run = write_results(str(out), {"engine": "test", "seed": 3}, _response(), {"damage": damage}, mesh)
     assert sorted(os.listdir(out)) == ["crack.vtp", "crack_pattern.png", "facets.npz",
-                                       "force_displacement.png", "response.csv", "run.json"]
+                                       "force_displacement.png", "mesh.json", "mesh.npz",
+                                       "response.csv", "run.json"]
     back = read_results(str(out))
     assert list(back["response"].columns) == list(RESPONSE_COLUMNS)
     k = int(np.argmax(_response()["force_N"]))
