@@ -52,5 +52,6 @@ def split_settings(settings: dict, specimen_parameters) -> tuple[dict, dict]:
 def make_law(material: dict, elastic: bool = False):
     """The damage law (or its elastic variant) from macroscopic material parameters."""
     from .material import DamageLaw, ElasticLaw
-    law_class = ElasticLaw if elastic else DamageLaw
-    return law_class.from_macro(**material)
+    if elastic:
+        return ElasticLaw.from_macro(E=material["E"], nu=material["nu"], rho=material["rho"])
+    return DamageLaw.from_macro(**material)
