@@ -1,0 +1,431 @@
+"""Facet constitutive laws: the CSL damage law (Cusatis & Cedolin 2007 as coded by Eliáš in OAS)
+and its elastic counterpart.
+
+Specification: ``shared/reference/damage-law.md`` sections 2 (damage law) and 3 (secant matrix).
+A facet strain is ``eps = (eps_N, eps_M, eps_L)`` (columns N, M, L), a facet stress
+``s = (s_N, s_M, s_L)`` in Pa. Each law is immutable data plus pure functions:
+
+* ``law.stress(eps, state, consts)`` - vectorised numpy, returns ``(sigma, trial_state)``;
+* ``law.stress_compiled(eps, state, consts)`` - the same through the numba scalar core
+  :func:`facet_stress`, which the YADE kernel calls inside its own facet loop.
+
+Kernel parameter vector ``p = law.kernel_params()`` (float64, length ``P_SIZE``):
+
+====  ==========  =====================================================
+idx   name        meaning
+====  ==========  =====================================================
+0     P_KIND      0 = elastic, 1 = damage
+1     P_E0        normal modulus E_0 [Pa]
+2     P_ALPHA     tangential/normal stiffness ratio alpha [-]
+3     P_FT        tensile strength f_t [Pa]
+4     P_SA        hyperbola parameter s_a [Pa]
+5     P_MU        asymptotic friction mu [-]
+6     P_FC        compressive cap strength f_c [Pa]
+7     P_BETA      cap shape beta [-]
+8     P_KC        initial compressive hardening modulus K_c [Pa]
+9     P_NC        compression exponent n_c [-]
+10    P_OMEGA0    transition angle omega_0 [rad]
+====  ==========  =====================================================
+
+The elastic law fills only indices 0-2 (the rest are zero).
+"""
+import dataclasses
+import math
+from typing import NamedTuple, Optional
+
+import numba
+import numpy as np
+from scipy.optimize import brentq
+
+P_KIND, P_E0, P_ALPHA, P_FT, P_SA, P_MU, P_FC, P_BETA, P_KC, P_NC, P_OMEGA0 = range(11)
+P_SIZE = 11
+KIND_ELASTIC, KIND_DAMAGE = 0.0, 1.0
+SHEAR_SOFTENING_FORMS = ("oas", "energy")
+
+
+class FacetState(NamedTuple):
+    """History variables per facet (damage-law.md 2.5): damage D, eps_N,max, eps_T,max; shape (m,)."""
+    damage: np.ndarray
+    eps_n_max: np.ndarray
+    eps_t_max: np.ndarray
+
+
+class FacetConstants(NamedTuple):
+    """Crack-band moduli per facet (damage-law.md 2.4): K_t, K_s [Pa] and exponent n_t; shape (m,)."""
+    K_t: np.ndarray
+    K_s: np.ndarray
+    n_t: np.ndarray
+
+
+# --- Formula pieces shared by the numpy path (arrays) and the numba core (scalars) -----------------
+
+def _tension_shear_compliance(sin_w, cos2_w, ft, s_a, mu, alpha):
+    """1/sigma_0t of damage-law.md 2.3, from the rationalised sigma_0t = [-b + sqrt(b^2 + a c)]/a
+    = c/(b + sqrt(b^2 + a c)): no special case at a = 0, finite (-> 0) where sigma_0t -> infinity.
+    """
+    a = alpha * cos2_w / mu**2 - sin_w**2
+    b = (ft + s_a) * sin_w
+    c = (ft + 2.0 * s_a) * ft
+    return (b + np.sqrt(b * b + a * c)) / c
+
+
+def _compression_cap(sin_w, cos2_w, fc, alpha, beta):
+    """sigma_0c = f_c / sqrt(sin^2 omega + alpha cos^2 omega / beta) (damage-law.md 2.3)."""
+    return fc / np.sqrt(sin_w**2 + alpha * cos2_w / beta)
+
+
+def _softening_modulus(omega, K_t, n_t, omega0):
+    """K_0 = -K_t [1 - ((omega - pi/2)/(omega_0 - pi/2))^n_t], omega >= omega_0 (damage-law.md 2.4)."""
+    return -K_t * (1.0 - ((omega - 0.5 * np.pi) / (omega0 - 0.5 * np.pi)) ** n_t)
+
+
+def _hardening_modulus(omega, Kc, nc, omega0):
+    """K_0 = K_c [1 - ((omega + pi/2)/(omega_0 + pi/2))^n_c], omega < omega_0 (damage-law.md 2.4)."""
+    return Kc * (1.0 - ((omega + 0.5 * np.pi) / (omega0 + 0.5 * np.pi)) ** nc)
+
+
+def _boundary_stress(S0, K0, chi, E0):
+    """sigma_b = S0 exp((K0/S0)(chi - S0/E0)) beyond the elastic limit, else S0 (damage-law.md 2.5)."""
+    return S0 * np.exp(K0 / S0 * np.maximum(chi - S0 / E0, 0.0))
+
+
+_tension_shear_compliance_nb = numba.njit(cache=True)(_tension_shear_compliance)
+_compression_cap_nb = numba.njit(cache=True)(_compression_cap)
+_softening_modulus_nb = numba.njit(cache=True)(_softening_modulus)
+_hardening_modulus_nb = numba.njit(cache=True)(_hardening_modulus)
+_boundary_stress_nb = numba.njit(cache=True)(_boundary_stress)
+
+
+# --- numba scalar core -----------------------------------------------------------------------------
+
+@numba.njit(cache=True, fastmath=False)
+def facet_stress(eN, eM, eL, D_old, eNmax_old, eTmax_old, K_t, n_t, p):
+    """One facet, one trial strain: the algorithm of damage-law.md 2.5 (p[P_KIND] = 1) or the
+    elastic law (p[P_KIND] = 0); stress (1 - D) diag(E_0, alpha E_0, alpha E_0) eps (1.4).
+
+    Arguments are the trial strain, the committed state, the facet's K_t and n_t
+    (:class:`FacetConstants`) and the parameter vector ``p`` (layout in the module docstring).
+    Returns ``(s_N, s_M, s_L, D, eps_N_max, eps_T_max)``, the trial values.
+    """
+    E0 = p[P_E0]
+    alpha = p[P_ALPHA]
+    D = D_old
+    eNmax = eNmax_old
+    eTmax = eTmax_old
+    if p[P_KIND] == KIND_DAMAGE:
+        eT = math.sqrt(eM * eM + eL * eL)
+        eps_eq = math.sqrt(eN * eN + alpha * eT * eT)
+        if eps_eq > 0.0:
+            omega0 = p[P_OMEGA0]
+            sqrt_alpha_eT = math.sqrt(alpha) * eT
+            omega = math.atan2(eN, sqrt_alpha_eT)
+            sin_w = eN / eps_eq
+            cos2_w = (sqrt_alpha_eT / eps_eq) ** 2
+            if omega < omega0:
+                S0 = _compression_cap_nb(sin_w, cos2_w, p[P_FC], alpha, p[P_BETA])
+                K0 = _hardening_modulus_nb(omega, p[P_KC], p[P_NC], omega0)
+                chi = eps_eq
+            else:
+                eNmax = max(eNmax_old, eN)
+                eTmax = max(eTmax_old, eT)
+                e_max = math.sqrt(eNmax * eNmax + alpha * eTmax * eTmax)
+                S0 = 1.0 / _tension_shear_compliance_nb(sin_w, cos2_w, p[P_FT], p[P_SA], p[P_MU], alpha)
+                K0 = _softening_modulus_nb(omega, K_t, n_t, omega0)
+                if omega >= 0.0:
+                    chi = e_max
+                else:
+                    chi = eps_eq * omega / omega0 + e_max * (1.0 - omega / omega0)
+            sigma_b = _boundary_stress_nb(S0, K0, chi, E0)
+            D = max(D_old, 1.0 - sigma_b / (E0 * eps_eq))
+    s = (1.0 - D) * E0
+    return s * eN, s * alpha * eM, s * alpha * eL, D, eNmax, eTmax
+
+
+@numba.njit(cache=True, fastmath=False)
+def _stress_loop(eps, damage, eps_n_max, eps_t_max, K_t, n_t, p):
+    """:func:`facet_stress` over all facets; returns new stress and trial-state arrays."""
+    m = eps.shape[0]
+    sigma = np.empty((m, 3))
+    D = np.empty(m)
+    eNmax = np.empty(m)
+    eTmax = np.empty(m)
+    for i in range(m):
+        sigma[i, 0], sigma[i, 1], sigma[i, 2], D[i], eNmax[i], eTmax[i] = facet_stress(
+            eps[i, 0], eps[i, 1], eps[i, 2], damage[i], eps_n_max[i], eps_t_max[i],
+            K_t[i], n_t[i], p)
+    return sigma, D, eNmax, eTmax
+
+
+# --- Laws ------------------------------------------------------------------------------------------
+
+def _require_positive(name, value):
+    if not value > 0:
+        raise ValueError(f"{name} must be > 0, got {value:g}")
+
+
+def _meso_elastic(E, nu):
+    """E_0 = E/(1 - 2 nu), alpha = (1 - 4 nu)/(1 + nu) (damage-law.md 1.4)."""
+    _require_positive("E", E)
+    if not -1.0 < nu < 0.25:
+        raise ValueError(f"nu = {nu:g} is outside the valid range (-1, 0.25)")
+    return E / (1.0 - 2.0 * nu), (1.0 - 4.0 * nu) / (1.0 + nu)
+
+
+class _FacetLaw:
+    """Methods common to both laws; subclasses provide E0, alpha and kernel_params()."""
+
+    def initial_state(self, m):
+        """Virgin committed state of m facets: D = eps_N,max = eps_T,max = 0 (damage-law.md 2.5)."""
+        return FacetState(np.zeros(m), np.zeros(m), np.zeros(m))
+
+    def elastic_stiffness(self):
+        """Diagonal of D_e = diag(E_0, alpha E_0, alpha E_0) [Pa] (damage-law.md 1.4)."""
+        return np.array([self.E0, self.alpha * self.E0, self.alpha * self.E0])
+
+    def secant(self, state):
+        """Diagonal of the secant matrix (1 - D) D_e per facet, shape (m, 3) (damage-law.md 3)."""
+        return (1.0 - state.damage)[:, None] * self.elastic_stiffness()
+
+    def elastic_energy_density(self, eps, state):
+        """Recoverable energy per facet volume, 0.5 s . eps [J/m^3] with s = (1 - D) D_e eps.
+
+        ``state`` is the one whose damage gives the stress at ``eps`` (the trial state returned with
+        it, or the committed state after the commit). Unloading is secant to the origin (2.5), so
+        this is exactly the energy given back on unloading.
+        """
+        eps = np.asarray(eps, dtype=float)
+        return 0.5 * np.sum(self.secant(state) * eps * eps, axis=1)
+
+    def equivalent_stress(self, sigma):
+        """sigma_eq = sqrt(s_N^2 + (s_M^2 + s_L^2)/alpha) (damage-law.md 2.2)."""
+        sigma = np.asarray(sigma, dtype=float)
+        return np.sqrt(sigma[:, 0] ** 2 + (sigma[:, 1] ** 2 + sigma[:, 2] ** 2) / self.alpha)
+
+    def stress_compiled(self, eps, state, consts):
+        """Same contract as ``stress()``, evaluated by the numba core :func:`facet_stress`."""
+        sigma, D, eNmax, eTmax = _stress_loop(
+            np.asarray(eps, dtype=float), state.damage, state.eps_n_max, state.eps_t_max,
+            consts.K_t, consts.n_t, self.kernel_params())
+        return sigma, FacetState(D, eNmax, eTmax)
+
+
+@dataclasses.dataclass(frozen=True)
+class DamageLaw(_FacetLaw):
+    """CSL damage law of damage-law.md section 2; SI units (Pa, J/m^2, kg/m^3).
+
+    ``fs, Gs, fc, Kc`` default to the OAS multipliers 3 f_t, 16 G_t, 16 f_t, 0.26 E_0 (2.1).
+    ``shear_softening`` picks the shear softening modulus of 2.7:
+
+    * ``"oas"`` (default, as OAS): K_0(0) = -K_s; pure shear then dissipates about G_s/alpha.
+    * ``"energy"`` (SIFEL): K_s/alpha replaces K_s in K_0 and n_t, so pure shear dissipates G_s.
+      With the OAS interpolation of K_0 (2.4) this needs K_t > K_s/alpha, i.e. l_s > l_t, which the
+      project defaults (l_s = 0.155 m < l_t = 0.367 m) do not meet: construction then raises.
+
+    Derived at construction: l_t, l_s [m], s_a [Pa], omega0 [rad].
+    """
+    E0: float
+    alpha: float
+    rho: float
+    ft: float
+    Gt: float
+    fs: Optional[float] = None
+    Gs: Optional[float] = None
+    fc: Optional[float] = None
+    Kc: Optional[float] = None
+    mu: float = 0.2
+    beta: float = 1.0
+    nc: float = 2.0
+    shear_softening: str = "oas"
+    l_t: float = dataclasses.field(init=False)
+    l_s: float = dataclasses.field(init=False)
+    s_a: float = dataclasses.field(init=False)
+    omega0: float = dataclasses.field(init=False)
+
+    def __post_init__(self):
+        defaults = {"fs": 3.0 * self.ft, "Gs": 16.0 * self.Gt, "fc": 16.0 * self.ft,
+                    "Kc": 0.26 * self.E0}
+        for name in ("E0", "alpha", "rho", "ft", "Gt", "fs", "Gs", "fc", "Kc", "mu", "beta", "nc"):
+            value = getattr(self, name)
+            value = float(defaults[name] if value is None else value)
+            _require_positive(name, value)
+            object.__setattr__(self, name, value)
+        if self.shear_softening not in SHEAR_SOFTENING_FORMS:
+            raise ValueError(f"shear_softening must be one of {SHEAR_SOFTENING_FORMS}, "
+                             f"got {self.shear_softening!r}")
+        if not self.fc > self.fs * math.sqrt(self.beta):
+            raise ValueError(f"fc = {self.fc:g} must exceed fs*sqrt(beta) = "
+                             f"{self.fs * math.sqrt(self.beta):g}: otherwise the compression cap does not "
+                             "meet the tension-shear hyperbola in (-pi/2, 0) (damage-law.md 2.3)")
+        object.__setattr__(self, "l_t", 2.0 * self.E0 * self.Gt / self.ft**2)
+        object.__setattr__(self, "l_s", 2.0 * self.alpha * self.E0 * self.Gs / self.fs**2)
+        object.__setattr__(self, "s_a", 0.5 * self.ft * ((self.fs / (self.mu * self.ft)) ** 2 - 1.0))
+        object.__setattr__(self, "omega0", self._transition_angle())
+        if self.shear_softening == "energy" and not self.l_s > self.l_t:
+            raise ValueError(f"shear_softening='energy' needs l_s > l_t (so that K_t > K_s/alpha and "
+                             f"n_t of damage-law.md 2.4 exists); got l_s = {self.l_s:.6g} m, "
+                             f"l_t = {self.l_t:.6g} m")
+
+    @classmethod
+    def from_macro(cls, E, nu, ft, Gt, rho, **overrides):
+        """Law from Young's modulus and Poisson's ratio (damage-law.md 1.4, 2.1).
+
+        ``overrides`` are further constructor arguments (fs, Gs, fc, Kc, mu, beta, nc, shear_softening).
+        """
+        E0, alpha = _meso_elastic(E, nu)
+        return cls(E0=E0, alpha=alpha, rho=rho, ft=ft, Gt=Gt, **overrides)
+
+    @classmethod
+    def from_dict(cls, d):
+        """Inverse of :meth:`parameters` (derived entries are recomputed, not read)."""
+        return cls(**{f.name: d[f.name] for f in dataclasses.fields(cls) if f.init})
+
+    def parameters(self):
+        """All inputs and derived values as a JSON-serialisable dict (for run.json)."""
+        return {"law": "damage", **dataclasses.asdict(self)}
+
+    def kernel_params(self):
+        """Parameter vector ``p`` of :func:`facet_stress` (layout in the module docstring)."""
+        p = np.zeros(P_SIZE)
+        p[[P_KIND, P_E0, P_ALPHA, P_FT, P_SA, P_MU, P_FC, P_BETA, P_KC, P_NC, P_OMEGA0]] = (
+            KIND_DAMAGE, self.E0, self.alpha, self.ft, self.s_a, self.mu, self.fc, self.beta,
+            self.Kc, self.nc, self.omega0)
+        return p
+
+    def _sigma_0t(self, sin_w, cos2_w):
+        return 1.0 / _tension_shear_compliance(sin_w, cos2_w, self.ft, self.s_a, self.mu, self.alpha)
+
+    def _sigma_0c(self, sin_w, cos2_w):
+        return _compression_cap(sin_w, cos2_w, self.fc, self.alpha, self.beta)
+
+    def _transition_angle(self):
+        """omega_0: root of 1/sigma_0t - 1/sigma_0c on [-atan(sqrt(alpha)/mu), 0] (damage-law.md 2.3).
+
+        Compliances instead of strengths: 1/sigma_0t is finite down to the angle where the ray runs
+        parallel to the hyperbola's asymptote (sigma_0t -> infinity), which brackets the root.
+        """
+        def compliance_gap(omega):
+            sin_w, cos2_w = math.sin(omega), math.cos(omega) ** 2
+            return (_tension_shear_compliance(sin_w, cos2_w, self.ft, self.s_a, self.mu, self.alpha)
+                    - 1.0 / self._sigma_0c(sin_w, cos2_w))
+
+        return brentq(compliance_gap, -math.atan(math.sqrt(self.alpha) / self.mu), 0.0,
+                      xtol=1e-14, rtol=4 * np.finfo(float).eps)
+
+    def envelope(self, omega):
+        """Elastic-limit envelope sigma_0(omega) [Pa] (damage-law.md 2.3), vectorised."""
+        omega = np.asarray(omega, dtype=float)
+        sin_w, cos2_w = np.sin(omega), np.cos(omega) ** 2
+        cap = omega < self.omega0
+        sigma_0 = np.empty(omega.shape)
+        sigma_0[cap] = self._sigma_0c(sin_w[cap], cos2_w[cap])
+        sigma_0[~cap] = self._sigma_0t(sin_w[~cap], cos2_w[~cap])
+        return sigma_0
+
+    def facet_constants(self, length):
+        """K_t, K_s, n_t per facet of nucleus distance ``length`` [m] (damage-law.md 2.4).
+
+        K_s is the s_T-eps_T modulus of 2.4 for both shear_softening forms; with "energy", n_t is
+        computed from K_s/alpha. Raises for snap-back (L >= min(l_t, l_s)) and where K_t <= the
+        shear modulus used (n_t undefined).
+        """
+        length = np.asarray(length, dtype=float)
+        if not np.all(length > 0):
+            raise ValueError(f"facet lengths must be > 0: {np.count_nonzero(~(length > 0))} are not")
+        limit = min(self.l_t, self.l_s)
+        too_long = length >= limit
+        if np.any(too_long):
+            raise ValueError(f"{np.count_nonzero(too_long)} of {length.size} facets are at least "
+                             f"min(l_t, l_s) = {limit:.6g} m long (snap-back, softening modulus <= 0); "
+                             f"largest L = {length.max():.6g} m")
+        K_t = 2.0 * self.E0 / (self.l_t / length - 1.0)
+        K_s = 2.0 * self.alpha * self.E0 / (self.l_s / length - 1.0)
+        K_s_used = K_s / self.alpha if self.shear_softening == "energy" else K_s
+        no_exponent = K_t <= K_s_used
+        if np.any(no_exponent):
+            raise ValueError(f"{np.count_nonzero(no_exponent)} of {length.size} facets have K_t <= K_s "
+                             "(K_s/alpha for shear_softening='energy'), so n_t of damage-law.md 2.4 is "
+                             f"undefined; largest L = {length.max():.6g} m")
+        n_t = np.log(K_t / (K_t - K_s_used)) / math.log(1.0 - 2.0 * self.omega0 / math.pi)
+        return FacetConstants(K_t, K_s, n_t)
+
+    def stress(self, eps, state, consts):
+        """Stress (m, 3) and trial state for trial strains ``eps`` (m, 3) from the committed ``state``
+        (damage-law.md 2.5, vectorised). Inputs are not modified; commit the trial state on acceptance.
+        """
+        eps = np.asarray(eps, dtype=float)
+        E0, alpha, omega0 = self.E0, self.alpha, self.omega0
+        eN = eps[:, 0]
+        eT = np.sqrt(eps[:, 1] ** 2 + eps[:, 2] ** 2)
+        eps_eq = np.sqrt(eN * eN + alpha * eT * eT)
+        loaded = eps_eq > 0.0
+        eps_eq_safe = np.where(loaded, eps_eq, 1.0)
+        sqrt_alpha_eT = math.sqrt(alpha) * eT
+        omega = np.arctan2(eN, sqrt_alpha_eT)
+        sin_w = eN / eps_eq_safe
+        cos2_w = np.where(loaded, sqrt_alpha_eT / eps_eq_safe, 1.0) ** 2  # omega = 0 where eps = 0
+
+        cap = omega < omega0
+        tension = ~cap
+        eNmax = np.where(tension, np.maximum(state.eps_n_max, eN), state.eps_n_max)
+        eTmax = np.where(tension, np.maximum(state.eps_t_max, eT), state.eps_t_max)
+        e_max = np.sqrt(eNmax * eNmax + alpha * eTmax * eTmax)
+
+        S0 = np.empty(eN.shape)
+        S0[cap] = self._sigma_0c(sin_w[cap], cos2_w[cap])
+        S0[tension] = self._sigma_0t(sin_w[tension], cos2_w[tension])
+        K0 = np.where(cap, _hardening_modulus(omega, self.Kc, self.nc, omega0),
+                      _softening_modulus(omega, consts.K_t, consts.n_t, omega0))
+        chi = np.select([cap, omega >= 0.0], [eps_eq, e_max],
+                        eps_eq * omega / omega0 + e_max * (1.0 - omega / omega0))
+        sigma_b = _boundary_stress(S0, K0, chi, E0)
+        D = np.where(loaded, np.maximum(state.damage, 1.0 - sigma_b / (E0 * eps_eq_safe)), state.damage)
+        sigma = (1.0 - D)[:, None] * self.elastic_stiffness() * eps
+        return sigma, FacetState(D, eNmax, eTmax)
+
+
+@dataclasses.dataclass(frozen=True)
+class ElasticLaw(_FacetLaw):
+    """Linear elastic facets, s = D_e eps (damage-law.md 1.4), with the DamageLaw call API.
+
+    The state never changes (D = 0); ``facet_constants`` returns zeros so that the YADE kernel
+    calls :func:`facet_stress` identically for both laws (p[P_KIND] = 0 selects this one).
+    """
+    E0: float
+    alpha: float
+    rho: float
+
+    def __post_init__(self):
+        for name in ("E0", "alpha", "rho"):
+            value = float(getattr(self, name))
+            _require_positive(name, value)
+            object.__setattr__(self, name, value)
+
+    @classmethod
+    def from_macro(cls, E, nu, rho):
+        """Law from Young's modulus and Poisson's ratio (damage-law.md 1.4)."""
+        E0, alpha = _meso_elastic(E, nu)
+        return cls(E0=E0, alpha=alpha, rho=rho)
+
+    @classmethod
+    def from_dict(cls, d):
+        """Inverse of :meth:`parameters`."""
+        return cls(E0=d["E0"], alpha=d["alpha"], rho=d["rho"])
+
+    def parameters(self):
+        """Inputs as a JSON-serialisable dict (for run.json)."""
+        return {"law": "elastic", **dataclasses.asdict(self)}
+
+    def kernel_params(self):
+        """Parameter vector ``p`` of :func:`facet_stress` with p[P_KIND] = 0 (elastic)."""
+        p = np.zeros(P_SIZE)
+        p[[P_KIND, P_E0, P_ALPHA]] = KIND_ELASTIC, self.E0, self.alpha
+        return p
+
+    def facet_constants(self, length):
+        """Zero K_t, K_s, n_t (no softening), one per facet."""
+        m = np.asarray(length).size
+        return FacetConstants(np.zeros(m), np.zeros(m), np.zeros(m))
+
+    def stress(self, eps, state, consts):
+        """Stress (1 - D) D_e eps (D = 0 for this law) and the unchanged state."""
+        return self.secant(state) * np.asarray(eps, dtype=float), state
