@@ -1,0 +1,240 @@
+"""Specimens: geometry parameters, the domain, and the boundary groups (clamped and driven
+particles); ``build_mesh`` turns a specimen into a Mesh (damage-law.md section 4).
+
+All lengths in m. Every specimen has a ``scale`` that multiplies all its lengths (small copies for
+cross-checks). Groups:
+
+- ``lspecimen`` (upside-down L): support = particles whose nucleus lies in the bottom
+  ``support_depth`` of the leg (y < support_depth, the OAS rule of a box region containing the
+  nuclei, damage-law.md 5); load = particles with a boundary face of positive area on the underside
+  of the arm (y = depth - cutout_depth) inside the strip |x - (width - load_offset)| <= load_width/2
+  (across the full thickness), driven along ``load_direction`` * y.
+- ``prism`` (box): support = particles with a boundary face on y = 0, load = those with one on
+  y = size_y, driven along ``direction`` * y (+1 tension, -1 compression).
+"""
+from __future__ import annotations
+
+import dataclasses
+import math
+import numbers
+import time
+from typing import ClassVar
+
+import numpy as np
+
+from .geometry import CLIP_TOL, DisconnectedCellError, Domain, Tessellation, rsa_nuclei, tessellate
+from .mesh import ARRAY_FIELDS, Mesh
+
+DEFAULT_RSA_TRIALS = 5000
+DEFAULT_MIRROR_MARGIN = 2.0
+
+
+def _param(default: float, doc: str, valid: str = "> 0"):
+    return dataclasses.field(default=default, metadata={"doc": doc, "valid": valid})
+
+
+class Specimen:
+    """Base of the specimen dataclasses: parameters, validation, mesh groups."""
+    name: ClassVar[str]
+
+    def __post_init__(self):
+        for f in dataclasses.fields(self):
+            value = getattr(self, f.name)
+            if isinstance(value, bool) or not isinstance(value, (int, float)) \
+                    or not math.isfinite(value):
+                raise ValueError(f"parameter {f.name!r} of {self.name} needs a number "
+                                 f"({f.metadata['valid']}), got {value!r}")
+            if f.metadata["valid"] == "> 0" and not value > 0:
+                raise ValueError(f"parameter {f.name!r} of {self.name} must be > 0, got {value!r}")
+            if f.metadata["valid"] == "+1 or -1" and value not in (1, -1):
+                raise ValueError(f"parameter {f.name!r} of {self.name} must be +1 or -1, "
+                                 f"got {value!r}")
+            object.__setattr__(self, f.name, float(value))
+        self._check()
+
+    def _check(self) -> None:
+        """Relations between parameters (ValueError naming the parameter and its range)."""
+
+    @classmethod
+    def describe(cls) -> list[str]:
+        """One line per parameter: name, default, valid range, meaning."""
+        return [f"{f.name}={f.default:g}  ({f.metadata['valid']})  {f.metadata['doc']}"
+                for f in dataclasses.fields(cls)]
+
+    def parameters(self) -> dict:
+        return {"name": self.name, **dataclasses.asdict(self)}
+
+    @property
+    def volume(self) -> float:
+        return self.domain.volume
+
+    @property
+    def domain(self) -> Domain:
+        raise NotImplementedError
+
+    @property
+    def load_direction_vector(self) -> tuple[float, float, float]:
+        """Unit vector along which the load particles are driven."""
+        raise NotImplementedError
+
+    def min_dimension(self) -> tuple[float, str]:
+        """The smallest specimen dimension (m) and its name: the largest admissible l_min."""
+        raise NotImplementedError
+
+    def groups(self, tess: Tessellation, l_min: float) -> tuple[np.ndarray, np.ndarray]:
+        """(support, load) particle indices of a tessellation of this specimen."""
+        raise NotImplementedError
+
+
+def _in_range(name: str, value: float, lo: float, hi: float, specimen: str, closed=(False, True)):
+    ok = (value >= lo if closed[0] else value > lo) and (value <= hi if closed[1] else value < hi)
+    if not ok:
+        brackets = ("[" if closed[0] else "(", "]" if closed[1] else ")")
+        raise ValueError(f"parameter {name!r} of {specimen} must be in {brackets[0]}{lo:g}, "
+                         f"{hi:g}{brackets[1]}, got {value:g}")
+
+
+@dataclasses.dataclass(frozen=True)
+class LSpecimen(Specimen):
+    """Upside-down L: arm [0, W] x [D - D1, D], leg [0, W - W1] x [0, D - D1], thickness t."""
+    width: float = _param(0.5, "W, overall width (x)")
+    depth: float = _param(0.5, "D, overall depth (y)")
+    cutout_width: float = _param(0.25, "W1, width of the cut-out at the lower right")
+    cutout_depth: float = _param(0.25, "D1, depth of the cut-out")
+    thickness: float = _param(0.05, "t, thickness (z)")
+    support_depth: float = _param(0.1, "particles with nucleus y < support_depth are clamped",
+                                  "in (0, depth - cutout_depth]")
+    load_offset: float = _param(0.03, "load strip centre, measured from the right edge",
+                                "in [load_width/2, cutout_width - load_width/2]")
+    load_width: float = _param(0.02, "width of the load strip on the underside of the arm",
+                               "in (0, cutout_width]")
+    load_direction: float = _param(1.0, "sign of the driven y displacement", "+1 or -1")
+    scale: float = _param(1.0, "multiplies all lengths")
+    name: ClassVar[str] = "lspecimen"
+
+    def _check(self) -> None:
+        _in_range("cutout_width", self.cutout_width, 0, self.width, self.name, (False, False))
+        _in_range("cutout_depth", self.cutout_depth, 0, self.depth, self.name, (False, False))
+        _in_range("support_depth", self.support_depth, 0, self.depth - self.cutout_depth,
+                  self.name)
+        _in_range("load_width", self.load_width, 0, self.cutout_width, self.name)
+        _in_range("load_offset", self.load_offset, self.load_width / 2,
+                  self.cutout_width - self.load_width / 2, self.name, (True, True))
+
+    @property
+    def domain(self) -> Domain:
+        s = self.scale
+        return Domain((s * self.width, s * self.depth, s * self.thickness),
+                      (s * (self.width - self.cutout_width), s * (self.depth - self.cutout_depth)))
+
+    @property
+    def load_direction_vector(self) -> tuple[float, float, float]:
+        return (0.0, float(self.load_direction), 0.0)
+
+    def min_dimension(self) -> tuple[float, str]:
+        dims = {"thickness": self.thickness, "cutout_width": self.cutout_width,
+                "cutout_depth": self.cutout_depth, "width - cutout_width":
+                self.width - self.cutout_width, "depth - cutout_depth":
+                self.depth - self.cutout_depth}
+        name = min(dims, key=dims.get)
+        return self.scale * dims[name], name
+
+    def groups(self, tess: Tessellation, l_min: float) -> tuple[np.ndarray, np.ndarray]:
+        s = self.scale
+        support = np.flatnonzero(tess.nucleus[:, 1] < s * self.support_depth)
+        centre = s * (self.width - self.load_offset)
+        half = s * self.load_width / 2
+        load = tess.touching(1, s * (self.depth - self.cutout_depth),
+                             band=(0, centre - half, centre + half), min_area=CLIP_TOL * l_min ** 2)
+        return support, load
+
+
+@dataclasses.dataclass(frozen=True)
+class Prism(Specimen):
+    """Box [0, size_x] x [0, size_y] x [0, size_z], loaded along y."""
+    size_x: float = _param(0.1, "size in x")
+    size_y: float = _param(0.1, "size in y (loading direction)")
+    size_z: float = _param(0.05, "size in z")
+    direction: float = _param(1.0, "+1 tension, -1 compression (sign of the top displacement)",
+                              "+1 or -1")
+    scale: float = _param(1.0, "multiplies all lengths")
+    name: ClassVar[str] = "prism"
+
+    @property
+    def domain(self) -> Domain:
+        s = self.scale
+        return Domain((s * self.size_x, s * self.size_y, s * self.size_z))
+
+    @property
+    def load_direction_vector(self) -> tuple[float, float, float]:
+        return (0.0, float(self.direction), 0.0)
+
+    def min_dimension(self) -> tuple[float, str]:
+        dims = {"size_x": self.size_x, "size_y": self.size_y, "size_z": self.size_z}
+        name = min(dims, key=dims.get)
+        return self.scale * dims[name], name
+
+    def groups(self, tess: Tessellation, l_min: float) -> tuple[np.ndarray, np.ndarray]:
+        min_area = CLIP_TOL * l_min ** 2
+        return (tess.touching(1, 0.0, min_area=min_area),
+                tess.touching(1, self.scale * self.size_y, min_area=min_area))
+
+
+SPECIMENS: dict[str, type[Specimen]] = {cls.name: cls for cls in (LSpecimen, Prism)}
+
+
+def make_specimen(name: str, **params) -> Specimen:
+    """The specimen ``name`` with ``params`` overriding its defaults (ValueError on bad input)."""
+    if name not in SPECIMENS:
+        raise ValueError(f"unknown specimen {name!r}; valid: {', '.join(SPECIMENS)}")
+    cls = SPECIMENS[name]
+    valid = [f.name for f in dataclasses.fields(cls)]
+    unknown = sorted(set(params) - set(valid))
+    if unknown:
+        raise ValueError(f"unknown parameter {unknown[0]!r} of {name}; valid: {', '.join(valid)}")
+    return cls(**params)
+
+
+def check_l_min(specimen: Specimen, l_min) -> float:
+    """l_min must be a number in (0, smallest specimen dimension]."""
+    largest, what = specimen.min_dimension()
+    if isinstance(l_min, bool) or not isinstance(l_min, (int, float)) or not 0 < l_min <= largest:
+        raise ValueError(f"l_min must be in (0, {largest:g}] m (the smallest dimension of "
+                         f"{specimen.name}, {what}), got {l_min!r}")
+    return float(l_min)
+
+
+def build_mesh(specimen: Specimen, l_min: float, seed: int, rsa_trials: int = DEFAULT_RSA_TRIALS,
+               mirror_margin: float = DEFAULT_MIRROR_MARGIN) -> Mesh:
+    """Nuclei (RSA, ``numpy.random.default_rng(seed)``), restricted Voronoi cells, groups -> Mesh.
+
+    ``info`` holds the specimen parameters, seed, l_min_m, load_direction, the RSA settings and
+    statistics, tessellation statistics, and the times (generation_s, timing_s)."""
+    l_min = check_l_min(specimen, l_min)
+    if isinstance(seed, bool) or not isinstance(seed, numbers.Integral) or seed < 0:
+        raise ValueError(f"seed must be an integer >= 0, got {seed!r}")
+    if isinstance(rsa_trials, bool) or not isinstance(rsa_trials, int) or rsa_trials < 1:
+        raise ValueError(f"rsa_trials must be an integer >= 1, got {rsa_trials!r}")
+    t0 = time.perf_counter()
+    nuclei, rsa = rsa_nuclei(specimen.domain, l_min, np.random.default_rng(seed), rsa_trials)
+    t1 = time.perf_counter()
+    try:
+        tess = tessellate(nuclei, specimen.domain, l_min, mirror_margin)
+    except DisconnectedCellError as err:
+        raise DisconnectedCellError(err.particles, f"{specimen.name} seed {seed} "
+                                    f"l_min {l_min:g} m") from None
+    support, load = specimen.groups(tess, l_min)
+    both = np.intersect1d(support, load)
+    if len(both) or not len(support) or not len(load):
+        raise ValueError(f"{specimen.name} is too small for l_min {l_min:g} m: {len(support)} "
+                         f"support and {len(load)} load particles, {len(both)} in both groups")
+    t2 = time.perf_counter()
+    fields = {name: getattr(tess, name) for name in ARRAY_FIELDS if name not in ("support", "load")}
+    info = {"specimen": specimen.parameters(), "seed": int(seed), "l_min_m": l_min,
+            "load_direction": list(specimen.load_direction_vector),
+            "rsa": rsa, "mirror_margin_l_min": float(mirror_margin),
+            "tessellation": {k: v for k, v in tess.stats.items() if not k.endswith("_s")},
+            "generation_s": t2 - t0,
+            "timing_s": {"rsa": t1 - t0, "voronoi": tess.stats["voronoi_s"],
+                         "facets_mass": t2 - t1 - tess.stats["voronoi_s"]}}
+    return Mesh(**fields, support=support, load=load, info=info)
