@@ -1,0 +1,157 @@
+"""The YADE engine's kernel (yade_scripts/kernel.py) against lattice_ref, without YADE.
+
+Oracle: lattice_ref.kinematics (B, B^T A L sigma at the nuclei) and the numpy path of
+lattice_ref.material (law.stress), for the same small motion of every particle."""
+import numpy as np
+import pytest
+import scipy.linalg
+
+from lattice_ref.kinematics import FacetKinematics, mass_matrix
+from lattice_ref.material import DamageLaw, ElasticLaw
+from lattice_ref.mesh import regular_mesh
+from lattice_ref.params import MATERIAL_DEFAULTS
+from yade_scripts.kernel import (critical_time_step, facet_arrays, facet_forces, principal_frames,
+                                 quaternion_from_matrix)
+
+RHO = MATERIAL_DEFAULTS["rho"]
+
+
+def _quat_mul(p, q):
+    w1, v1, w2, v2 = p[:, :1], p[:, 1:], q[:, :1], q[:, 1:]
+    return np.hstack([w1 * w2 - np.sum(v1 * v2, 1, keepdims=True),
+                      w1 * v2 + w2 * v1 + np.cross(v1, v2)])
+
+
+def _quat_of_rotvec(theta):
+    angle = np.linalg.norm(theta, axis=1, keepdims=True)
+    axis = theta / np.where(angle > 0, angle, 1.0)
+    return np.hstack([np.cos(angle / 2), np.sin(angle / 2) * axis])
+
+
+def _kernel(mesh, law, U, theta, carry=None):
+    """Kernel forces/moments about the centroids for centroid motion (U, theta) from the principal
+    frames; ``carry`` = (state, eps) of a previous call, updated in place."""
+    n = mesh.n_particles
+    q0 = principal_frames(mesh, RHO)[2]
+    quat = _quat_mul(_quat_of_rotvec(theta), q0)
+    f = facet_arrays(mesh, law)
+    state, eps = carry or (law.initial_state(mesh.n_facets), np.zeros((mesh.n_facets, 3)))
+    F, T = np.zeros((n, 3)), np.zeros((n, 3))
+    energy = facet_forces(mesh.cell_centroid + U, quat, mesh.cell_centroid,
+                          q0 * [1, -1, -1, -1], f.a, f.b, f.arm_a, f.arm_b, f.frame, f.area, f.length,
+                          f.K_t, f.n_t, law.kernel_params(), state.damage, state.eps_n_max,
+                          state.eps_t_max, eps, np.zeros((n, 3)), np.zeros((n, 3)), F, T)
+    return F, T, (state, eps), energy
+
+
+def _mesh():
+    return regular_mesh((4, 3, 3), 0.02, jitter=0.2, seed=3)
+
+
+@pytest.mark.parametrize("law", [ElasticLaw.from_macro(32.2e9, 0.18, RHO),
+                                 DamageLaw.from_macro(**MATERIAL_DEFAULTS)], ids=["elastic", "damage"])
+def test_kernel_equals_lattice_ref(law):
+    mesh = _mesh()
+    rng = np.random.default_rng(7)
+    n = mesh.n_particles
+    U = rng.normal(scale=4e-6, size=(n, 3))
+    theta = rng.normal(scale=4e-4, size=(n, 3))
+    F, T, (state, eps_k), (elastic, dissipated) = _kernel(mesh, law, U, theta)
+    # the same motion in lattice_ref's nucleus DOFs: u_i = U_i + theta_i x (x_i - X_i)
+    kin = FacetKinematics(mesh)
+    consts = law.facet_constants(mesh.facet_length)
+
+    def reference(U, theta, committed):
+        u = U + np.cross(theta, mesh.nucleus - mesh.cell_centroid)
+        eps = kin.strain(np.hstack([u, theta]).ravel())
+        sigma, trial = law.stress(eps, committed, consts)
+        return eps, sigma, trial, -kin.internal_force(sigma).reshape(n, 6)   # acting on particles
+
+    eps, sigma, trial, f = reference(U, theta, law.initial_state(mesh.n_facets))
+    M = T + np.cross(mesh.cell_centroid - mesh.nucleus, F)      # moments about the nuclei
+    scale = np.abs(f).max()
+    assert np.abs(F - f[:, :3]).max() <= 1e-10 * scale
+    assert np.abs(M - f[:, 3:]).max() <= 1e-10 * scale
+    np.testing.assert_allclose(state.damage, trial.damage, rtol=0, atol=1e-10)
+    np.testing.assert_allclose(eps_k, eps, rtol=0, atol=1e-10 * np.abs(eps).max())
+    weight = mesh.facet_area * mesh.facet_length
+    assert elastic == pytest.approx(0.5 * np.sum(weight[:, None] * sigma * eps), rel=1e-12)
+    assert dissipated == 0.0                                     # from eps = 0
+    # a second step: the dissipation increment is the trapezoidal work minus the elastic change
+    F2, T2, _, (elastic2, dissipated2) = _kernel(mesh, law, 1.5 * U, 1.5 * theta, (state, eps_k))
+    eps2, sigma2, trial2, f2 = reference(1.5 * U, 1.5 * theta, trial)
+    assert np.abs(F2 - f2[:, :3]).max() <= 1e-10 * np.abs(f2).max()
+    work = 0.5 * np.sum(weight[:, None] * (sigma + sigma2) * (eps2 - eps))
+    assert elastic2 + dissipated2 - elastic == pytest.approx(work, rel=1e-10)
+    if isinstance(law, DamageLaw):
+        assert 0.05 < np.mean(trial.damage > 0) < 0.95      # the damage branch was exercised
+        assert np.any(trial2.damage > trial.damage) and dissipated2 > 0
+    else:
+        assert dissipated2 == 0.0
+
+
+def test_rigid_motion_and_balance():
+    mesh = _mesh()
+    law = DamageLaw.from_macro(**MATERIAL_DEFAULTS)
+    n = mesh.n_particles
+    rng = np.random.default_rng(11)
+    # small rigid motion about an arbitrary point (linear kinematics: U = t + theta x (X - p))
+    theta = np.tile(rng.normal(scale=1e-3, size=3), (n, 1))
+    U = rng.normal(scale=1e-4, size=3) + np.cross(theta, mesh.cell_centroid - [0.3, -0.1, 0.2])
+    F, T, (state, _), (elastic, _) = _kernel(mesh, law, U, theta)
+    force_scale = law.E0 * mesh.facet_area.max() * 1e-3      # the force of a strain |theta|
+    assert np.abs(F).max() <= 1e-10 * force_scale
+    assert np.abs(T).max() <= 1e-10 * force_scale * mesh.facet_length.max()
+    assert elastic <= 1e-20 * force_scale * mesh.facet_length.max() and np.all(state.damage == 0)
+    # arbitrary motion: sum of forces zero, moments about the origin balance
+    U = rng.normal(scale=4e-6, size=(n, 3))
+    theta = rng.normal(scale=4e-4, size=(n, 3))
+    F, T, _, _ = _kernel(mesh, law, U, theta)
+    scale = np.abs(F).max()
+    assert np.abs(F.sum(0)).max() <= 1e-12 * scale * n
+    assert np.abs((np.cross(mesh.cell_centroid, F) + T).sum(0)).max() <= 1e-12 * scale * n
+
+
+def test_principal_frames_reproduce_the_tensor():
+    mesh = _mesh()
+    rng = np.random.default_rng(5)
+    A = rng.normal(size=(mesh.n_particles, 3, 3))
+    spd = np.einsum("kij,klj->kil", A, A) + 0.1 * np.eye(3)
+    mesh = type(mesh)(**{**mesh.__dict__, "cell_inertia": spd * 1e-9})
+    mass, moments, quats = principal_frames(mesh, RHO)
+    R = np.stack([rotation_matrix(q) for q in quats])
+    rebuilt = np.einsum("kij,kj,klj->kil", R, moments, R)
+    target = RHO * mesh.cell_inertia
+    assert np.abs(rebuilt - target).max() <= 1e-12 * np.abs(target).max()
+    np.testing.assert_allclose(mass, RHO * mesh.cell_volume, rtol=1e-15)
+
+
+def rotation_matrix(q):
+    w, x, y, z = q
+    return np.array([[1 - 2 * (y * y + z * z), 2 * (x * y - w * z), 2 * (x * z + w * y)],
+                     [2 * (x * y + w * z), 1 - 2 * (x * x + z * z), 2 * (y * z - w * x)],
+                     [2 * (x * z - w * y), 2 * (y * z + w * x), 1 - 2 * (x * x + y * y)]])
+
+
+def test_quaternion_from_matrix_all_branches():
+    from scipy.spatial.transform import Rotation
+    R = Rotation.random(200, random_state=4).as_matrix()
+    R = np.concatenate([R, np.diag([1.0, -1, -1])[None], np.diag([-1.0, 1, -1])[None],
+                        np.diag([-1.0, -1, 1])[None], np.eye(3)[None]])
+    q = quaternion_from_matrix(R)
+    assert np.abs(np.stack([rotation_matrix(x) for x in q]) - R).max() < 1e-14
+
+
+def test_critical_time_step_equals_dense_eigenvalue():
+    mesh = _mesh()
+    law = ElasticLaw.from_macro(32.2e9, 0.18, RHO)
+    fixed = np.concatenate([mesh.support, mesh.load])
+    dt, omega = critical_time_step(mesh, law, RHO, fixed)
+    kin = FacetKinematics(mesh)
+    free = np.setdiff1d(np.arange(mesh.n_particles), fixed)
+    dofs = (6 * free[:, None] + np.arange(6)).ravel()
+    K = kin.stiffness(kin.elastic_diag(law)).toarray()[np.ix_(dofs, dofs)]
+    M = mass_matrix(mesh, RHO).toarray()[np.ix_(dofs, dofs)]
+    lam = scipy.linalg.eigh(K, M, eigvals_only=True)[-1]
+    assert omega == pytest.approx(np.sqrt(lam), rel=1e-9)
+    assert dt == pytest.approx(2 / np.sqrt(lam), rel=1e-9)

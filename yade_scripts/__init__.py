@@ -1,0 +1,1 @@
+"""The YADE engine: a plugin (facetlaw), its YADE-free numerics (kernel) and scripts."""

@@ -1,0 +1,197 @@
+"""The YADE engine's numerics, free of YADE: body frames, the compiled facet kernel, the time step.
+
+A YADE body sits at its cell centroid X_i with centroid displacement U_i = pos_i - X_i and the
+rotation vector theta_i of q_i (x) conj(q0_i) (global frame, yade-notes.md 3). The facet kinematics
+are those of lattice_ref (damage-law.md 1.1-1.5), written about the centroids: the jump at facet
+centroid c is
+
+    Delta = [U_b + theta_b x (c - X_b)] - [U_a + theta_a x (c - X_a)],   eps = R Delta / L,
+
+which equals lattice_ref's B q for the nucleus DOFs u_i = U_i + theta_i x (x_i - X_i) of the same
+motion (linear in theta: small strain, initial facet frame R = [n; t1; t2]). The stress comes from
+the shared core ``lattice_ref.material.facet_stress``. With f = A R^T s, b's share of lattice_ref's
+internal force B^T A L s (damage-law.md 1.5), the forces *acting* on the bodies (what YADE adds)
+are F_b = -f and F_a = +f (a facet in tension pulls b back towards a), with the moments about the
+centroids T_b = -(c - X_b) x f and T_a = (c - X_a) x f: F and T are minus lattice_ref's internal
+force moved from the nuclei to the centroids.
+"""
+from __future__ import annotations
+
+import math
+from typing import NamedTuple
+
+import numba
+import numpy as np
+import scipy.sparse.linalg as spla
+
+from lattice_ref.kinematics import FacetKinematics, mass_matrix
+from lattice_ref.material import P_ALPHA, P_E0, facet_stress
+from lattice_ref.mesh import Mesh
+
+STABILITY_LIMIT = 2.0   # leapfrog (translations and YADE's angular-momentum rotations): omega dt < 2
+
+
+class Facets(NamedTuple):
+    """Per-facet arrays of the kernel, C-contiguous (m facets)."""
+    a: np.ndarray        # (m,) int64, particle a
+    b: np.ndarray        # (m,) int64, particle b
+    arm_a: np.ndarray    # (m, 3) c - X_a [m]
+    arm_b: np.ndarray    # (m, 3) c - X_b [m]
+    frame: np.ndarray    # (m, 3, 3) rows n, t1, t2
+    area: np.ndarray     # (m,) A [m^2]
+    length: np.ndarray   # (m,) L [m]
+    K_t: np.ndarray      # (m,) [Pa], law.facet_constants
+    n_t: np.ndarray      # (m,) [-]
+
+
+def facet_arrays(mesh: Mesh, law) -> Facets:
+    """The kernel's facet data from the mesh and the law's per-facet constants (damage-law.md 2.4)."""
+    a = np.ascontiguousarray(mesh.facet_particles[:, 0], dtype=np.int64)
+    b = np.ascontiguousarray(mesh.facet_particles[:, 1], dtype=np.int64)
+    c = mesh.facet_centroid
+    consts = law.facet_constants(mesh.facet_length)
+    frame = np.stack([mesh.facet_normal, mesh.facet_tangent1, mesh.facet_tangent2], axis=1)
+    return Facets(a, b, np.ascontiguousarray(c - mesh.cell_centroid[a]),
+                  np.ascontiguousarray(c - mesh.cell_centroid[b]), np.ascontiguousarray(frame),
+                  np.ascontiguousarray(mesh.facet_area, dtype=float),
+                  np.ascontiguousarray(mesh.facet_length, dtype=float),
+                  np.ascontiguousarray(consts.K_t, dtype=float),
+                  np.ascontiguousarray(consts.n_t, dtype=float))
+
+
+def quaternion_from_matrix(R: np.ndarray) -> np.ndarray:
+    """Unit quaternions (w, x, y, z) of proper rotation matrices R (n, 3, 3), v_global = R v_local
+    (Shepperd's method: the largest of w, x, y, z is computed from the diagonal)."""
+    R = np.asarray(R, dtype=float)
+    tr = np.trace(R, axis1=1, axis2=2)
+    cand = np.stack([tr, R[:, 0, 0], R[:, 1, 1], R[:, 2, 2]], axis=1)
+    pick = np.argmax(cand, axis=1)
+    q = np.empty((len(R), 4))
+    for k in range(4):
+        sel = pick == k
+        r = R[sel]
+        if k == 0:
+            s = 2.0 * np.sqrt(1.0 + tr[sel])
+            q[sel] = np.stack([0.25 * s, (r[:, 2, 1] - r[:, 1, 2]) / s,
+                               (r[:, 0, 2] - r[:, 2, 0]) / s, (r[:, 1, 0] - r[:, 0, 1]) / s], 1)
+        else:
+            i, j, l = k - 1, k % 3, (k + 1) % 3
+            s = 2.0 * np.sqrt(1.0 + r[:, i, i] - r[:, j, j] - r[:, l, l])
+            comp = np.empty((sel.sum(), 4))
+            comp[:, 0] = (r[:, l, j] - r[:, j, l]) / s
+            comp[:, 1 + i] = 0.25 * s
+            comp[:, 1 + j] = (r[:, j, i] + r[:, i, j]) / s
+            comp[:, 1 + l] = (r[:, l, i] + r[:, i, l]) / s
+            q[sel] = comp
+    q /= np.linalg.norm(q, axis=1)[:, None]
+    return q
+
+
+def principal_frames(mesh: Mesh, rho: float):
+    """Mass m_i = rho V_i, principal moments (n, 3) and principal frames (n, 4) quaternions of the
+    central inertia tensors rho * cell_inertia: I = R diag(moments) R^T (yade-notes.md 3)."""
+    moments, V = np.linalg.eigh(rho * mesh.cell_inertia)
+    V[np.linalg.det(V) < 0, :, 2] *= -1.0
+    return rho * mesh.cell_volume, moments, quaternion_from_matrix(V)
+
+
+@numba.njit(cache=True, fastmath=False)
+def facet_forces(pos, quat, ref_pos, ref_conj, a, b, arm_a, arm_b, frame, area, length, K_t, n_t,
+                 p, damage, eps_n_max, eps_t_max, eps, U, theta, F, T):
+    """Forces F and moments T (n, 3) about the centroids acting on the bodies; updates the facet state
+    (damage, eps_n_max, eps_t_max) and the strains ``eps`` (m, 3; in: the previous step's) in place
+    (explicit dynamics: every step is committed).
+
+    ``pos`` (n, 3) and ``quat`` (n, 4, w x y z) are the bodies' current state, ``ref_pos`` and
+    ``ref_conj`` (conjugated reference orientation) the initial one; ``U``, ``theta`` (n, 3) are
+    work arrays (left holding U and theta). Returns (elastic energy 0.5 sum A L s.eps [J],
+    dissipation increment sum A L 0.5 eps_old.D_e.eps_new (D_new - D_old) [J]). That increment is
+    the trapezoidal work 0.5 (s_old + s_new).(eps_new - eps_old) A L minus the change of elastic
+    energy, exactly (s = (1 - D) D_e eps), so that with the trapezoidal external work and
+    leapfrog's kinetic energy the energy balance of a step closes to roundoff.
+    """
+    E0 = p[P_E0]
+    alpha = p[P_ALPHA]
+    n = pos.shape[0]
+    for i in range(n):
+        U[i, 0] = pos[i, 0] - ref_pos[i, 0]
+        U[i, 1] = pos[i, 1] - ref_pos[i, 1]
+        U[i, 2] = pos[i, 2] - ref_pos[i, 2]
+        w1, x1, y1, z1 = quat[i, 0], quat[i, 1], quat[i, 2], quat[i, 3]
+        w2, x2, y2, z2 = ref_conj[i, 0], ref_conj[i, 1], ref_conj[i, 2], ref_conj[i, 3]
+        w = w1 * w2 - x1 * x2 - y1 * y2 - z1 * z2            # q_rel = q (x) conj(q0)
+        x = w1 * x2 + w2 * x1 + y1 * z2 - z1 * y2
+        y = w1 * y2 + w2 * y1 + z1 * x2 - x1 * z2
+        z = w1 * z2 + w2 * z1 + x1 * y2 - y1 * x2
+        if w < 0.0:
+            w, x, y, z = -w, -x, -y, -z
+        s = math.sqrt(x * x + y * y + z * z)
+        f = 2.0 * math.atan2(s, w) / s if s > 0.0 else 2.0
+        theta[i, 0] = f * x
+        theta[i, 1] = f * y
+        theta[i, 2] = f * z
+        F[i, 0] = F[i, 1] = F[i, 2] = 0.0
+        T[i, 0] = T[i, 1] = T[i, 2] = 0.0
+    elastic = 0.0
+    dissipated = 0.0
+    for k in range(a.shape[0]):
+        ia, ib = a[k], b[k]
+        ra0, ra1, ra2 = arm_a[k, 0], arm_a[k, 1], arm_a[k, 2]
+        rb0, rb1, rb2 = arm_b[k, 0], arm_b[k, 1], arm_b[k, 2]
+        ta0, ta1, ta2 = theta[ia, 0], theta[ia, 1], theta[ia, 2]
+        tb0, tb1, tb2 = theta[ib, 0], theta[ib, 1], theta[ib, 2]
+        d0 = U[ib, 0] + tb1 * rb2 - tb2 * rb1 - U[ia, 0] - ta1 * ra2 + ta2 * ra1
+        d1 = U[ib, 1] + tb2 * rb0 - tb0 * rb2 - U[ia, 1] - ta2 * ra0 + ta0 * ra2
+        d2 = U[ib, 2] + tb0 * rb1 - tb1 * rb0 - U[ia, 2] - ta0 * ra1 + ta1 * ra0
+        inv_l = 1.0 / length[k]
+        eN = (frame[k, 0, 0] * d0 + frame[k, 0, 1] * d1 + frame[k, 0, 2] * d2) * inv_l
+        eM = (frame[k, 1, 0] * d0 + frame[k, 1, 1] * d1 + frame[k, 1, 2] * d2) * inv_l
+        eL = (frame[k, 2, 0] * d0 + frame[k, 2, 1] * d1 + frame[k, 2, 2] * d2) * inv_l
+        D_old = damage[k]
+        sN, sM, sL, D, eNm, eTm = facet_stress(eN, eM, eL, D_old, eps_n_max[k], eps_t_max[k],
+                                               K_t[k], n_t[k], p)
+        damage[k] = D
+        eps_n_max[k] = eNm
+        eps_t_max[k] = eTm
+        vol = area[k] * length[k]
+        elastic += 0.5 * vol * (sN * eN + sM * eM + sL * eL)
+        dissipated += 0.5 * vol * E0 * (eN * eps[k, 0] + alpha * (eM * eps[k, 1] + eL * eps[k, 2])) \
+            * (D - D_old)
+        eps[k, 0] = eN
+        eps[k, 1] = eM
+        eps[k, 2] = eL
+        A = area[k]
+        f0 = A * (frame[k, 0, 0] * sN + frame[k, 1, 0] * sM + frame[k, 2, 0] * sL)
+        f1 = A * (frame[k, 0, 1] * sN + frame[k, 1, 1] * sM + frame[k, 2, 1] * sL)
+        f2 = A * (frame[k, 0, 2] * sN + frame[k, 1, 2] * sM + frame[k, 2, 2] * sL)
+        F[ia, 0] += f0
+        F[ia, 1] += f1
+        F[ia, 2] += f2
+        F[ib, 0] -= f0
+        F[ib, 1] -= f1
+        F[ib, 2] -= f2
+        T[ia, 0] += ra1 * f2 - ra2 * f1
+        T[ia, 1] += ra2 * f0 - ra0 * f2
+        T[ia, 2] += ra0 * f1 - ra1 * f0
+        T[ib, 0] -= rb1 * f2 - rb2 * f1
+        T[ib, 1] -= rb2 * f0 - rb0 * f2
+        T[ib, 2] -= rb0 * f1 - rb1 * f0
+    return elastic, dissipated
+
+
+def critical_time_step(mesh: Mesh, law, rho: float, fixed=()) -> tuple[float, float]:
+    """(dt_crit, omega_max): omega_max^2 the largest eigenvalue of K v = omega^2 M v on the free
+    DOFs (K: the undamaged elastic lattice, lattice_ref.kinematics; M: the full particle mass
+    matrix, damage-law.md 4.5), dt_crit = 2/omega_max, the leapfrog stability limit. Damage only
+    lowers the secant stiffness, so the undamaged K bounds omega_max for the whole run.
+    ``fixed``: particles whose 6 DOFs are prescribed (supports, driven particles)."""
+    kin = FacetKinematics(mesh)
+    K = kin.stiffness(kin.elastic_diag(law))
+    M = mass_matrix(mesh, rho)
+    free = np.ones(mesh.n_particles, dtype=bool)
+    free[np.asarray(fixed, dtype=np.int64)] = False
+    dofs = (6 * np.flatnonzero(free)[:, None] + np.arange(6)).ravel()
+    K, M = K[dofs][:, dofs].tocsc(), M[dofs][:, dofs].tocsc()
+    lam = spla.eigsh(K, k=1, M=M, which="LA", tol=1e-10, return_eigenvectors=False)[0]
+    omega = math.sqrt(lam)
+    return STABILITY_LIMIT / omega, omega
