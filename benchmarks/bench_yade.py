@@ -51,7 +51,8 @@ spheres = []
 for i in range(side):
     for j in range(side):
         for k in range(layers):
-            c = np.array([2 * i + (j + k) % 2, math.sqrt(3) * (j + (k % 2) / 3), 2 * math.sqrt(6) / 3 * k]) * r
+            c = r * np.array([2 * i + (j + k) % 2, math.sqrt(3) * (j + (k % 2) / 3),
+                              2 * math.sqrt(6) / 3 * k])
             b = utils.sphere(tuple(c), r, material=mat)
             b.state.vel = Vector3(*rng.normal(scale=1e-3, size=3))
             spheres.append(b)

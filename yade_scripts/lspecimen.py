@@ -7,8 +7,8 @@ the lattice_ref format (run.json, response.csv, facets.npz, crack.vtp, PNG figur
 
 The run stops at --u-end (default 2 mm of load-point displacement) or --t-end, or earlier once
 the load force has stayed below --stop-fraction (default 0.05) of its peak while the load point
-moved by a tenth of --u-end (and at least the displacement at the peak). Exit status: 0 done, 2 bad input, 3 failed run
-(diverged); nothing is written then.
+moved by a tenth of --u-end (and at least the displacement at the peak). Exit status: 0 done,
+2 bad input, 3 failed run (diverged); nothing is written then.
 
 Quasi-static rates (below QUASI_STATIC_RATE = 0.01 m/s, e.g. the paper's 0.25 mm/s: 4e6 explicit
 steps per mm) are run with mass scaling: the model with all masses times s = (v_qs/v)^2 loaded at
@@ -28,6 +28,7 @@ import sys
 sys.path.insert(0, os.path.dirname(os.path.dirname(os.path.abspath(sys.argv[0]))))
 
 from lattice_ref import params as lr_params                                       # noqa: E402
+from lattice_ref.geometry import DisconnectedCellError                            # noqa: E402
 from lattice_ref.loading import LoadHistory                                       # noqa: E402
 from lattice_ref.specimens import SPECIMENS, build_mesh, check_l_min, make_specimen  # noqa: E402
 
@@ -40,15 +41,14 @@ DEFAULTS = {"rate": 2.4, "lmin": 0.015, "seed": 1, "out": None, "elastic": False
 
 
 def parser():
-    defaults = DEFAULTS
     p = argparse.ArgumentParser(prog=PROG, description=__doc__.split("\n\n")[0],
                                 epilog="--set names: material " + ", ".join(
                                     [*lr_params.MATERIAL_DEFAULTS, *lr_params.MATERIAL_OPTIONAL])
                                 + "; specimen " + ", ".join(
                                     f.name for f in dataclasses.fields(SPECIMENS[SPECIMEN])))
-    p.add_argument("--rate", type=float, help=f"load-point velocity in m/s (default {defaults['rate']:g})")
-    p.add_argument("--lmin", type=float, help=f"minimum nucleus distance in m (default {defaults['lmin']:g})")
-    p.add_argument("--seed", type=int, help=f"mesh seed (default {defaults['seed']})")
+    p.add_argument("--rate", type=float, help=f"load-point velocity in m/s (default {DEFAULTS['rate']:g})")
+    p.add_argument("--lmin", type=float, help=f"minimum nucleus distance in m (default {DEFAULTS['lmin']:g})")
+    p.add_argument("--seed", type=int, help=f"mesh seed (default {DEFAULTS['seed']})")
     p.add_argument("--out", help="results folder, must not exist (default results/yade_<case>)")
     p.add_argument("--set", action="append", default=[], metavar="NAME=VALUE",
                    help="material or specimen parameter, SI units (repeatable)")
@@ -57,15 +57,15 @@ def parser():
                    help="smooth start of the velocity over t0 s (lattice_ref.loading; default 0)")
     p.add_argument("--t-end", type=float, dest="t_end", help="end time in s")
     p.add_argument("--u-end", type=float, dest="u_end",
-                   help=f"end displacement in m (default {defaults['u_end']:g}; ignored with --t-end)")
+                   help=f"end displacement in m (default {DEFAULTS['u_end']:g}; ignored with --t-end)")
     p.add_argument("--dt-safety", type=float, dest="dt_safety",
-                   help=f"time step / critical time step (default {defaults['dt_safety']:g})")
+                   help=f"time step / critical time step (default {DEFAULTS['dt_safety']:g})")
     p.add_argument("--qs-rate", type=float, dest="qs_rate",
                    help=f"run rate of the mass-scaled quasi-static case, in (0, "
-                        f"{QUASI_STATIC_RATE:g}] m/s (default {defaults['qs_rate']:g})")
+                        f"{QUASI_STATIC_RATE:g}] m/s (default {DEFAULTS['qs_rate']:g})")
     p.add_argument("--stop-fraction", type=float, dest="stop_fraction",
                    help=f"post-peak stop at this fraction of the peak force, 0 = off "
-                        f"(default {defaults['stop_fraction']:g})")
+                        f"(default {DEFAULTS['stop_fraction']:g})")
     return p
 
 
@@ -144,15 +144,14 @@ def loading(opts: dict) -> tuple[LoadHistory, float, float]:
 
 
 def main(argv) -> int:
-    prog, specimen_name = PROG, SPECIMEN
     try:
         opts = options(argv)
         check(opts)
         settings = lr_params.parse_set(opts["set"])
         material, spec_params = lr_params.split_settings(
-            settings, [f.name for f in dataclasses.fields(SPECIMENS[specimen_name])])
+            settings, [f.name for f in dataclasses.fields(SPECIMENS[SPECIMEN])])
         law = lr_params.make_law(material, elastic=opts["elastic"])
-        specimen = make_specimen(specimen_name, **spec_params)
+        specimen = make_specimen(SPECIMEN, **spec_params)
         check_l_min(specimen, opts["lmin"])
         out = opts["out"] or default_out(opts)
         if os.path.exists(out):
@@ -161,14 +160,17 @@ def main(argv) -> int:
         mesh = build_mesh(specimen, opts["lmin"], opts["seed"])
         law.facet_constants(mesh.facet_length)          # snap-back check of the law
     except (ValueError, FileExistsError) as err:
-        print(f"{prog}: error: {err}", file=sys.stderr)
+        print(f"{PROG}: error: {err}", file=sys.stderr)
         return 2
-    from yade_scripts import facetlaw
-    print(f"{prog}: {specimen_name}, {mesh.n_particles} particles, {mesh.n_facets} facets, "
+    except DisconnectedCellError as err:
+        print(f"{PROG}: error: {err}; try another --seed", file=sys.stderr)
+        return 2
+    from yade_scripts import facetlaw   # imports YADE: after the input checks, which fail fast
+    print(f"{PROG}: {SPECIMEN}, {mesh.n_particles} particles, {mesh.n_facets} facets, "
           f"rate {opts['rate']:g} m/s, {'elastic' if opts['elastic'] else 'damage'} law, "
           f"t_end {t_end * time_scale:.4g} s -> {out}")
     if time_scale != 1:
-        print(f"{prog}: quasi-static: mass scaling {time_scale ** 2:.4g}, run at {history.rate:g} "
+        print(f"{PROG}: quasi-static: mass scaling {time_scale ** 2:.4g}, run at {history.rate:g} "
               f"m/s (smooth start over {QS_RAMP_M:g} m), times x {time_scale:.4g}")
     engine = facetlaw.build(mesh, law, history, dt_safety=opts["dt_safety"], t_end=t_end,
                             stop_fraction=opts["stop_fraction"],
@@ -176,17 +178,17 @@ def main(argv) -> int:
     try:
         status = facetlaw.run(engine, t_end)
     except facetlaw.Diverged as err:
-        print(f"{prog}: error: {err}; nothing written", file=sys.stderr)
+        print(f"{PROG}: error: {err}; nothing written", file=sys.stderr)
         return 3
     info = {"rate_m_s": opts["rate"], "elastic": bool(opts["elastic"]), "seed": opts["seed"],
             "l_min_m": opts["lmin"], "specimen": specimen.parameters(), "material": material,
             "ramp_t0_s": opts["ramp_t0"], "t_end_s": t_end * time_scale, "u_end_m": opts["u_end"],
-            "command": " ".join([prog, *argv])}
+            "command": " ".join([PROG, *argv])}
     if time_scale != 1:
         info["quasi_static"] = {"run_rate_m_s": history.rate, "run_ramp_t0_s": history.ramp_t0,
                                 "mass_scale": time_scale ** 2, "time_scale": time_scale}
     run = facetlaw.write_results(engine, out, status, info, time_scale)
-    print(f"{prog}: {status['steps']} steps in {status['wall_s']:.1f} s ({status['stop_reason']}); "
+    print(f"{PROG}: {status['steps']} steps in {status['wall_s']:.1f} s ({status['stop_reason']}); "
           f"peak force {run['peak_force_N'] / 1e3:.4g} kN at {1e3 * run['disp_at_peak_m']:.4g} mm; "
           f"results in {out}")
     return 0
