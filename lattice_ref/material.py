@@ -121,21 +121,28 @@ def facet_stress(eN, eM, eL, D_old, eNmax_old, eTmax_old, K_t, n_t, p):
             omega = math.atan2(eN, sqrt_alpha_eT)
             sin_w = eN / eps_eq
             cos2_w = (sqrt_alpha_eT / eps_eq) ** 2
-            if omega < omega0:
+            compression = omega < omega0
+            if compression:
                 S0 = _compression_cap_nb(sin_w, cos2_w, p[P_FC], alpha, p[P_BETA])
-                K0 = _hardening_modulus_nb(omega, p[P_KC], p[P_NC], omega0)
                 chi = eps_eq
             else:
                 eNmax = max(eNmax_old, eN)
                 eTmax = max(eTmax_old, eT)
                 e_max = math.sqrt(eNmax * eNmax + alpha * eTmax * eTmax)
                 S0 = 1.0 / _tension_shear_compliance_nb(sin_w, cos2_w, p[P_FT], p[P_SA], p[P_MU], alpha)
-                K0 = _softening_modulus_nb(omega, K_t, n_t, omega0)
                 if omega >= 0.0:
                     chi = e_max
                 else:
                     chi = eps_eq * omega / omega0 + e_max * (1.0 - omega / omega0)
-            sigma_b = _boundary_stress_nb(S0, K0, chi, E0)
+            # chi <= S0/E0 gives sigma_b = S0 exactly: the costly modulus and exponential are
+            # only evaluated beyond the elastic limit
+            sigma_b = S0
+            if chi > S0 / E0:
+                if compression:
+                    K0 = _hardening_modulus_nb(omega, p[P_KC], p[P_NC], omega0)
+                else:
+                    K0 = _softening_modulus_nb(omega, K_t, n_t, omega0)
+                sigma_b = _boundary_stress_nb(S0, K0, chi, E0)
             D = max(D_old, 1.0 - sigma_b / (E0 * eps_eq))
     s = (1.0 - D) * E0
     return s * eN, s * alpha * eM, s * alpha * eL, D, eNmax, eTmax
