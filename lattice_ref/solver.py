@@ -1,0 +1,551 @@
+"""Implicit reference engine: Newmark time stepping and its quasi-static limit, with Newton
+iterations on the secant matrix (damage-law.md sections 3 and 5; paper section 2.2).
+
+Data plus pure functions, in the init/step style: ``make_problem`` gathers the fixed data,
+``init_state`` builds the state at t = 0, ``step`` advances one accepted step (or reports
+non-convergence), ``run`` drives ``step`` with adaptive step length and stop criteria. A
+``LinearSolver`` carries the only mutable data: the cached matrix and factorisation.
+
+Dynamic step (Newmark, paper Eqs. (5)-(7), no damping), unknown q = q_{n+1} at the free DOFs:
+
+    a(q) = (q - q_n)/(beta dt^2) - v_n/(beta dt) - (1/(2 beta) - 1) a_n
+    R(q) = f_int(q) + M a(q) = 0 at the free DOFs
+    Newton: (K_s + M/(beta dt^2))_ff dq = -R_f,   K_s the secant matrix at the trial damage
+    v_{n+1} = v_n + dt ((1 - gamma) a_n + gamma a_{n+1})
+
+Quasi-static step: the same with the inertia dropped, R(q) = f_int(q), matrix (K_s)_ff.
+Prescribed DOFs follow the load history exactly (q_p, v_p, a_p from ``LoadHistory``); each
+particle is entirely free or entirely prescribed, so M (block-diagonal) never couples them.
+The reaction is r_p = R(q)_p (inertia included). Damage is committed only after convergence:
+``law.stress`` is evaluated from the committed state, so a step's solution does not depend on the
+iteration path.
+
+Convergence (both required): ||R_f|| <= tol.force (||f_int|| + ||M a||) + tol.force_abs and
+|dq . R_f(q + dq)| <= tol.energy |dq_1 . R_f,0| (energy norm relative to the first iteration,
+Bathe 1996, 8.4).
+"""
+from __future__ import annotations
+
+import dataclasses
+import math
+import time
+
+import numpy as np
+import scipy.sparse as sp
+import scipy.sparse.linalg as spla
+
+from . import energy
+from .boundary import Boundary, make_boundary
+from .kinematics import FacetKinematics, mass_matrix
+from .loading import LoadHistory
+from .mesh import Mesh
+
+WAVE_FRACTION = 0.5            # dynamic dt <= WAVE_FRACTION l_min / c_p, c_p = sqrt(E0 / rho)
+STEPS_TO_ELASTIC_LIMIT_DYNAMIC = 10   # dynamic dt <= (u_el / rate) / this
+STEPS_TO_ELASTIC_LIMIT_STATIC = 20    # static du = u_el / this
+STATIC_RATE_THRESHOLD = 0.01   # m/s: slower rates run quasi-statically by default (as the YADE
+                               # engine's QUASI_STATIC_RATE; 0.25 mm/s would take ~1e5 steps/mm)
+
+
+@dataclasses.dataclass(frozen=True)
+class Newmark:
+    """Newmark parameters; unconditionally stable when 2 beta >= gamma >= 1/2 (paper, Sec. 2.2)."""
+    beta: float = 0.25
+    gamma: float = 0.5
+
+    def __post_init__(self):
+        if not (math.isfinite(self.beta) and math.isfinite(self.gamma)
+                and 2.0 * self.beta >= self.gamma >= 0.5):
+            raise ValueError(f"Newmark parameters need 2 beta >= gamma >= 1/2 (unconditional "
+                             f"stability); got beta = {self.beta:g}, gamma = {self.gamma:g}")
+
+
+@dataclasses.dataclass(frozen=True)
+class Tolerances:
+    force: float = 1e-6          # relative force-residual norm
+    energy: float = 1e-10        # relative energy norm |dq . R|
+    force_abs: float = 1e-8      # N, absolute floor of the force criterion
+    max_iterations: int = 40     # Newton iterations before the step is cut
+    robust_factor: int = 10      # robust retries: exact secant, no acceleration, this x iterations
+    linear: float = 1e-12        # relative residual of the preconditioned CG solves
+    stiffness_floor: float = 1e-6  # iteration matrix uses max(1 - D, floor) (damage-law.md 3)
+    anderson: int = 5            # depth of the Anderson acceleration of the secant iteration (0: off)
+
+
+@dataclasses.dataclass(frozen=True)
+class Problem:
+    mesh: Mesh
+    law: object
+    consts: object
+    kin: FacetKinematics
+    boundary: Boundary
+    history: LoadHistory
+    newmark: Newmark | None      # None: quasi-static
+    mass: sp.csr_matrix | None   # (6n, 6n), None when quasi-static
+    elastic_diag: np.ndarray     # (m, 3) diag(E0, alpha E0, alpha E0)
+    system: "_FreeSystem"
+
+    @property
+    def dynamic(self) -> bool:
+        return self.newmark is not None
+
+
+@dataclasses.dataclass(frozen=True)
+class State:
+    t: float
+    u: float                  # imposed load-point displacement
+    q: np.ndarray             # (6n,)
+    v: np.ndarray             # (6n,) velocity (quasi-static: last increment / dt, for the predictor)
+    a: np.ndarray             # (6n,) acceleration (zero when quasi-static)
+    facets: object            # committed FacetState
+    eps: np.ndarray           # (m, 3) facet strains at q
+    reaction: np.ndarray      # (np,) r_p
+    force: float              # load force along the load direction
+    support_force: float
+    kinetic: float
+    elastic: float
+    dissipated: float
+    external_work: float
+
+
+class _FreeSystem:
+    """Free-free blocks of K + c M by gathering data on fixed patterns (no sparse slicing per
+    iteration). Requires every particle to have a facet (M_ff inside the pattern of K_ff)."""
+
+    def __init__(self, kin: FacetKinematics, mass, free: np.ndarray):
+        n = kin.n_dofs
+        probe = kin.stiffness(np.ones((kin.mesh.n_facets, 3)))
+        index = sp.csr_matrix((np.arange(1, probe.nnz + 1, dtype=float), probe.indices, probe.indptr),
+                              shape=probe.shape)[free][:, free]
+        index.sort_indices()
+        self.gather = index.data.astype(np.int64) - 1
+        self.indices, self.indptr = index.indices, index.indptr
+        self.shape = index.shape
+        self.mass_data = self.mass_slot = None
+        if mass is not None:
+            m_ff = mass[free][:, free].tocoo()
+            keys = np.repeat(np.arange(self.shape[0], dtype=np.int64), np.diff(self.indptr)) * n \
+                + self.indices
+            m_keys = m_ff.row.astype(np.int64) * n + m_ff.col
+            slot = np.minimum(np.searchsorted(keys, m_keys), len(keys) - 1)
+            if not np.array_equal(keys[slot], m_keys):
+                raise ValueError("a free particle has no facet: its mass block lies outside K's pattern")
+            self.mass_data, self.mass_slot = m_ff.data, slot
+
+    def matrix(self, K: sp.csr_matrix, mass_coefficient: float) -> sp.csr_matrix:
+        data = K.data[self.gather]
+        if mass_coefficient:
+            data[self.mass_slot] += mass_coefficient * self.mass_data   # slots are unique
+        return sp.csr_matrix((data, self.indices, self.indptr), shape=self.shape)
+
+
+class LinearSolver:
+    """Linear solves of the Newton iterations on the SPD free-free effective matrix A.
+
+    ``kind="cg"``: exact secant solves by conjugate gradients with the inverse 6x6 diagonal blocks
+    of A as preconditioner (dynamic steps, where M/(beta dt^2) makes A well conditioned; a CG that
+    fails is replaced by a direct solve). ``kind="modified"``: modified Newton, a SuperLU
+    factorisation of an earlier secant matrix reused for ``reuse_iterations`` solves, then
+    refreshed from the current one (quasi-static steps, where each factorisation is expensive).
+    ``solve(build, b)`` calls ``build()`` for A only when it needs it and returns
+    (x, True when the iteration matrix differs from the previous solve's).
+    """
+
+    def __init__(self, kind: str = "cg", rtol: float = 1e-12, reuse_iterations: int = 10,
+                 cg_iterations: int = 500):
+        if kind not in ("cg", "modified"):
+            raise ValueError(f"unknown linear solver {kind!r}")
+        self.kind, self.rtol = kind, rtol
+        self.reuse_iterations, self.cg_iterations = reuse_iterations, cg_iterations
+        self._lu, self._factored, self._uses = None, None, 0
+        self._key = self._matrix = None
+        self._jacobi_slots = None
+        self.stats = {"factorizations": 0, "factor_s": 0.0, "solves": 0, "solve_s": 0.0,
+                      "cg_iterations": 0, "assemblies": 0, "assembly_s": 0.0}
+
+    def matrix(self, problem: Problem, damage: np.ndarray, mass_coefficient: float,
+               floor: float) -> sp.csr_matrix:
+        """(K_s(D) + c M)_ff with the iteration floor max(1 - D, floor), cached on (D, c)."""
+        if (self._key is not None and self._key[1] == mass_coefficient
+                and np.array_equal(self._key[0], damage)):
+            return self._matrix
+        start = time.perf_counter()
+        diag = np.maximum(1.0 - damage, floor)[:, None] * problem.elastic_diag
+        A = problem.system.matrix(problem.kin.stiffness(diag), mass_coefficient)
+        self._key, self._matrix = (damage.copy(), mass_coefficient), A
+        self.stats["assemblies"] += 1
+        self.stats["assembly_s"] += time.perf_counter() - start
+        return A
+
+    def solve(self, build, b: np.ndarray, exact: bool = False) -> tuple[np.ndarray, bool]:
+        """``exact`` (modified kind): solve with the current A by CG preconditioned with the cached
+        factorisation, refactored when CG needs more than ``reuse_iterations``."""
+        start = time.perf_counter()
+        changed = True
+        if self.kind == "modified" and exact:
+            A = build()
+            ok = False
+            if self._lu is not None:
+                x, ok = self._cg(A, b, spla.LinearOperator(A.shape, self._lu.solve),
+                                 self.reuse_iterations)
+            if not ok:
+                self._factor(A)
+                x = self._lu.solve(b)
+        elif self.kind == "cg":
+            A = build()
+            x, ok = self._cg(A, b, self._block_jacobi(A), self.cg_iterations)
+            if not ok:
+                self._factor(A)
+                x = self._lu.solve(b)
+        else:
+            if self._lu is None or self._uses >= self.reuse_iterations:
+                A = build()
+                if A is not self._factored:
+                    self._factor(A)
+                else:
+                    changed = False
+                self._uses = 0
+            else:
+                changed = False
+            self._uses += 1
+            x = self._lu.solve(b)
+        self.stats["solves"] += 1
+        self.stats["solve_s"] += time.perf_counter() - start
+        return x, changed
+
+    def _factor(self, A):
+        start = time.perf_counter()
+        self._lu, self._factored = spla.splu(A.tocsc(), permc_spec="COLAMD"), A
+        self.stats["factorizations"] += 1
+        self.stats["factor_s"] += time.perf_counter() - start
+
+    def _cg(self, A, b, preconditioner, maxiter):
+        count = [0]
+
+        def callback(_):
+            count[0] += 1
+        x, info = spla.cg(A, b, tol=self.rtol, atol=0.0, M=preconditioner, maxiter=maxiter,
+                          callback=callback)
+        self.stats["cg_iterations"] += count[0]
+        return x, info == 0 and np.all(np.isfinite(x))
+
+    def _block_jacobi(self, A):
+        """Inverse 6x6 diagonal blocks of A (a BSR matrix); their positions are cached per pattern."""
+        if self._jacobi_slots is None or self._jacobi_slots[0] is not A.indices:
+            rows = np.repeat(np.arange(A.shape[0]), np.diff(A.indptr))
+            own = np.flatnonzero(rows // 6 == A.indices // 6)
+            order = np.lexsort((A.indices[own], rows[own]))
+            if len(own) != 6 * A.shape[0]:
+                raise ValueError("the matrix lacks full 6x6 diagonal blocks")
+            self._jacobi_slots = (A.indices, own[order])
+        n = A.shape[0] // 6
+        inverse = np.linalg.inv(A.data[self._jacobi_slots[1]].reshape(n, 6, 6))
+        return sp.bsr_matrix((inverse, np.arange(n), np.arange(n + 1)), shape=A.shape)
+
+
+class _Anderson:
+    """Anderson acceleration (type II, Walker & Ni 2011) of the fixed-point iteration
+    x -> g(x) = x + c(x), c the secant Newton correction: with the last ``depth`` differences
+    dF of c and dG of g, x_new = g_k - dG gamma, gamma = argmin |c_k - dF gamma|. It only
+    changes the iteration path; a converged step still solves R = 0 with the law's damage.
+    The history restarts when the correction grows (a new facet set starts to damage)."""
+
+    def __init__(self, depth: int):
+        self.depth, self.x, self.c, self.best = depth, [], [], math.inf
+
+    def update(self, x: np.ndarray, c: np.ndarray, restart: bool = False) -> np.ndarray:
+        """The increment x_new - x; ``restart`` drops the history (the map g has changed)."""
+        size = np.linalg.norm(c)
+        if self.depth == 0:
+            return c
+        if restart or size > 2.0 * self.best:
+            self.x, self.c = [], []
+        self.best = min(self.best, size)
+        self.x.append(x.copy())
+        self.c.append(c.copy())
+        if len(self.c) > self.depth + 1:
+            self.x.pop(0)
+            self.c.pop(0)
+        if len(self.c) == 1:
+            return c
+        dF = np.diff(np.array(self.c), axis=0).T
+        dG = dF + np.diff(np.array(self.x), axis=0).T
+        gamma = np.linalg.lstsq(dF, c, rcond=None)[0]
+        return c - dG @ gamma
+
+
+def make_problem(mesh: Mesh, law, history: LoadHistory, newmark: Newmark | None = Newmark(),
+                 boundary: Boundary | None = None) -> Problem:
+    """Fixed data of a run: kinematics, mass (dynamic only), facet constants, DOF partition."""
+    kin = FacetKinematics(mesh)
+    boundary = make_boundary(mesh) if boundary is None else boundary
+    mass = mass_matrix(mesh, law.rho) if newmark is not None else None
+    return Problem(mesh=mesh, law=law, consts=law.facet_constants(mesh.facet_length), kin=kin,
+                   boundary=boundary, history=history, newmark=newmark, mass=mass,
+                   elastic_diag=kin.elastic_diag(law),
+                   system=_FreeSystem(kin, mass, boundary.free))
+
+
+def _forces(problem: Problem, q: np.ndarray, a: np.ndarray | None, facets):
+    """Strain, trial state, internal force and residual R = f_int + M a (all DOFs)."""
+    eps = problem.kin.strain(q)
+    sigma, trial = problem.law.stress(eps, facets, problem.consts)
+    f_int = problem.kin.internal_force(sigma)
+    inertia = problem.mass @ a if a is not None else np.zeros_like(f_int)
+    return eps, trial, f_int + inertia, np.linalg.norm(f_int) + np.linalg.norm(inertia)
+
+
+def init_state(problem: Problem, q0: np.ndarray | None = None, v0: np.ndarray | None = None) -> State:
+    """State at t = 0: q0 and v0 at the free DOFs (default 0), the history at the prescribed ones,
+    and (dynamic) the free accelerations from M_ff a_f = -R_f(q0, a_f = 0)."""
+    b, h = problem.boundary, problem.history
+    q = np.zeros(b.n_dofs) if q0 is None else np.array(q0, dtype=float)
+    v = np.zeros(b.n_dofs) if v0 is None else np.array(v0, dtype=float)
+    a = np.zeros(b.n_dofs)
+    q[b.prescribed] = b.prescribed_values(float(h.displacement(0.0)))
+    facets = problem.law.initial_state(problem.mesh.n_facets)
+    if problem.dynamic:
+        v[b.prescribed] = b.prescribed_values(float(h.velocity(0.0)))
+        a[b.prescribed] = b.prescribed_values(float(h.acceleration(0.0)))
+        _, _, R, _ = _forces(problem, q, a, facets)
+        if len(b.free):
+            m_ff = problem.mass[b.free][:, b.free].tocsc()
+            a[b.free] = spla.spsolve(m_ff, -R[b.free])
+    eps, facets, R, _ = _forces(problem, q, a if problem.dynamic else None, facets)
+    r_p = R[b.prescribed]
+    kinetic = energy.kinetic(problem.mass, v) if problem.dynamic else 0.0
+    return State(t=0.0, u=float(h.displacement(0.0)), q=q, v=v, a=a, facets=facets, eps=eps,
+                 reaction=r_p, force=b.load_force(r_p), support_force=b.support_force(r_p),
+                 kinetic=kinetic, elastic=energy.elastic(problem.law, problem.kin.weight, eps, facets),
+                 dissipated=0.0, external_work=0.0)
+
+
+def step(problem: Problem, state: State, dt: float, tol: Tolerances, linear: LinearSolver,
+         robust: bool = False) -> tuple[State | None, int]:
+    """One step of length dt: (new state, Newton iterations), or (None, iterations) when Newton
+    does not converge within ``tol.max_iterations`` (nothing is committed). ``robust``: the plain
+    secant iteration with exact solves for ``robust_factor`` times as many iterations (it passes
+    the abrupt crack advances where the accelerated modified Newton iteration stalls)."""
+    b, h, nm = problem.boundary, problem.history, problem.newmark
+    free = b.free
+    t1 = state.t + dt
+    u1 = float(h.displacement(t1))
+    q = state.q + dt * state.v
+    if problem.dynamic:
+        q += 0.5 * dt * dt * state.a
+        c0, c1, c2 = 1.0 / (nm.beta * dt * dt), 1.0 / (nm.beta * dt), 0.5 / nm.beta - 1.0
+        a = np.empty_like(q)
+        a[b.prescribed] = b.prescribed_values(float(h.acceleration(t1)))
+    else:
+        c0 = 0.0
+    q[b.prescribed] = b.prescribed_values(u1)
+
+    def residual(q):
+        if problem.dynamic:
+            a[free] = c0 * (q[free] - state.q[free]) - c1 * state.v[free] - c2 * state.a[free]
+        return _forces(problem, q, a if problem.dynamic else None, state.facets)
+
+    eps, trial, R, scale = residual(q)
+    energy_0, anderson = None, _Anderson(0 if robust else tol.anderson)
+    max_iterations = tol.max_iterations * (tol.robust_factor if robust else 1)
+    converged = False
+    for iteration in range(max_iterations + 1):
+        r_norm = np.linalg.norm(R[free])
+        if not np.isfinite(r_norm):
+            break
+        force_ok = r_norm <= tol.force * scale + tol.force_abs
+        if force_ok and (energy_0 is None or abs(dq @ R[free]) <= tol.energy * energy_0):
+            converged = True
+            break
+        if iteration == max_iterations:
+            break
+        correction, changed = linear.solve(
+            lambda: linear.matrix(problem, trial.damage, c0, tol.stiffness_floor), -R[free], robust)
+        if energy_0 is None:
+            energy_0 = abs(correction @ R[free])
+        dq = anderson.update(q[free], correction, restart=changed and linear.kind == "modified")
+        q[free] += dq
+        eps, trial, R, scale = residual(q)
+    if not converged:
+        return None, iteration
+
+    r_p = R[b.prescribed]
+    if problem.dynamic:
+        v = state.v + dt * ((1.0 - nm.gamma) * state.a + nm.gamma * a)
+        v[b.prescribed] = b.prescribed_values(float(h.velocity(t1)))
+        kinetic = energy.kinetic(problem.mass, v)
+    else:
+        v, a, kinetic = (q - state.q) / dt, np.zeros_like(q), 0.0
+    w = problem.kin.weight
+    dissipated = state.dissipated + energy.dissipation_increment(
+        w, problem.elastic_diag, state.eps, eps, state.facets.damage, trial.damage)
+    work = state.external_work + energy.work_increment(
+        state.reaction, r_p, state.q[b.prescribed], q[b.prescribed])
+    return State(t=t1, u=u1, q=q, v=v, a=a, facets=trial, eps=eps, reaction=r_p,
+                 force=b.load_force(r_p), support_force=b.support_force(r_p), kinetic=kinetic,
+                 elastic=energy.elastic(problem.law, w, eps, trial), dissipated=dissipated,
+                 external_work=work), iteration
+
+
+# --- driver ----------------------------------------------------------------------------------------
+
+@dataclasses.dataclass(frozen=True)
+class Controls:
+    dt: float                         # nominal step length [s]
+    t_end: float = math.inf           # stop time [s]
+    u_end: float = math.inf           # stop displacement [m]
+    drop_fraction: float | None = None  # stop when F < drop_fraction * peak once u >= 2 u_peak
+    dt_min_fraction: float = 1e-4     # give up below dt_min_fraction * dt
+    cut: float = 0.5                  # step factor after non-convergence
+    grow: float = 1.25                # step factor after an easy step, up to dt
+    robust_after: int = 3             # steps this many cuts below dt are taken robustly
+    easy_iterations: int = 10
+    max_steps: int | None = None
+    n_snapshots: int = 4              # damage snapshots at t_stop k/n (k = 1..n-1), plus peak, end
+
+    def __post_init__(self):
+        if not (math.isfinite(self.dt) and self.dt > 0):
+            raise ValueError(f"time step must be > 0 s, got {self.dt}")
+        if not (self.t_end > 0 and self.u_end > 0):
+            raise ValueError(f"t_end and u_end must be > 0, got {self.t_end}, {self.u_end}")
+        if math.isinf(self.t_end) and math.isinf(self.u_end):
+            raise ValueError("give an end time or an end displacement")
+        if self.drop_fraction is not None and not 0 < self.drop_fraction < 1:
+            raise ValueError(f"drop fraction must lie in (0, 1), got {self.drop_fraction}")
+
+
+RESPONSE_FIELDS = {"time_s": "t", "displacement_m": "u", "force_N": "force",
+                   "support_force_N": "support_force", "kinetic_J": "kinetic",
+                   "elastic_J": "elastic", "dissipated_J": "dissipated",
+                   "external_work_J": "external_work"}
+
+
+@dataclasses.dataclass
+class RunResult:
+    state: State
+    response: dict            # RESPONSE_FIELDS columns (arrays), one row per accepted step + t = 0
+    iterations: np.ndarray    # Newton iterations of each accepted step
+    dt: np.ndarray            # length of each accepted step
+    rejected: int             # steps cut for non-convergence
+    stop_reason: str
+    complete: bool
+    snapshot_time: np.ndarray
+    snapshot_damage: np.ndarray
+    wall_s: float
+
+    def energy_balance(self) -> np.ndarray:
+        """W_ext - (T - T_0 + E + D), per recorded step [J]."""
+        r = self.response
+        return r["external_work_J"] - (r["kinetic_J"] - r["kinetic_J"][0] + r["elastic_J"]
+                                       + r["dissipated_J"])
+
+    def energy_balance_relative(self) -> float:
+        """max |balance| / max(W_ext + T_0), 0 when no work has been done."""
+        r = self.response
+        scale = np.max(np.abs(r["external_work_J"] + r["kinetic_J"][0]))
+        return float(np.max(np.abs(self.energy_balance())) / scale) if scale > 0 else 0.0
+
+
+def run(problem: Problem, state: State, controls: Controls, tol: Tolerances = Tolerances(),
+        linear: LinearSolver | None = None, observer=None) -> RunResult:
+    """Step from ``state`` until u_end / t_end, the post-peak drop, or failure.
+
+    The step is cut by ``controls.cut`` on non-convergence (steps ``robust_after`` cuts below dt
+    or more are taken with ``step(robust=True)``) and grown back by ``controls.grow`` after a step with
+    at most ``easy_iterations``; below ``dt_min_fraction * dt`` the run stops with
+    ``complete=False``. ``observer(state, info)`` is called after every accepted step (progress).
+    The post-peak stop (as the YADE engine's): F < drop_fraction * peak once u >= 2 u_peak.
+    Ctrl-C stops the run and returns what was computed (incomplete)."""
+    start = time.perf_counter()
+    linear = linear or LinearSolver("cg" if problem.dynamic else "modified", rtol=tol.linear)
+    t_stop = min(controls.t_end, problem.history.time_at_displacement(controls.u_end)
+                 if math.isfinite(controls.u_end) else math.inf)
+    snap_times = [t_stop * k / controls.n_snapshots for k in range(1, controls.n_snapshots)]
+    snapshots = []
+    rows = [state]
+    iterations, steps_dt = [], []
+    peak = (state.force, state.facets.damage.copy(), state.t, state.u)
+    dt, rejected = controls.dt, 0
+    robust_below = controls.dt * controls.cut ** controls.robust_after * (1 + 1e-9)
+    stop_reason, complete = None, False
+    try:
+        while stop_reason is None:
+            if state.t >= t_stop * (1 - 1e-12):
+                stop_reason, complete = ("end time" if t_stop == controls.t_end
+                                         else "end displacement"), True
+                break
+            if controls.max_steps is not None and len(iterations) >= controls.max_steps:
+                stop_reason = "max steps"
+                break
+            dt_try = min(dt, t_stop - state.t)
+            robust = dt <= robust_below
+            new, its = step(problem, state, dt_try, tol, linear, robust=robust)
+            if new is None:
+                rejected += 1
+                dt = dt_try * controls.cut
+                if dt < controls.dt_min_fraction * controls.dt:
+                    stop_reason = (f"no convergence at t = {state.t:.6g} s with dt = {dt_try:.3g} s "
+                                   f"(minimum {controls.dt_min_fraction * controls.dt:.3g} s)")
+                continue
+            state = new
+            rows.append(state)
+            iterations.append(its)
+            steps_dt.append(dt_try)
+            easy = controls.easy_iterations * (tol.robust_factor if robust else 1)
+            if its <= easy and dt_try == dt:
+                dt = min(dt * controls.grow, controls.dt)
+            while snap_times and state.t >= snap_times[0]:
+                snap_times.pop(0)
+                snapshots.append((state.t, state.facets.damage.copy()))
+            if state.force > peak[0]:
+                peak = (state.force, state.facets.damage.copy(), state.t, state.u)
+            elif (controls.drop_fraction is not None and peak[0] > 0 and state.u >= 2 * peak[3]
+                  and state.force < controls.drop_fraction * peak[0]):
+                stop_reason, complete = f"force below {controls.drop_fraction:g} of the peak", True
+            if observer is not None:
+                observer(state, {"step": len(iterations), "iterations": its, "dt": dt_try,
+                                 "t_stop": t_stop, "peak_force": peak[0]})
+    except KeyboardInterrupt:
+        stop_reason, complete = "interrupted", False
+    if peak[2] > 0:
+        snapshots.append((peak[2], peak[1]))
+    snapshots.append((state.t, state.facets.damage.copy()))
+    snapshots.sort(key=lambda s: s[0])
+    response = {col: np.array([getattr(s, name) for s in rows]) for col, name in RESPONSE_FIELDS.items()}
+    return RunResult(state=state, response=response, iterations=np.array(iterations, dtype=int),
+                     dt=np.array(steps_dt), rejected=rejected, stop_reason=stop_reason,
+                     complete=complete, snapshot_time=np.array([s[0] for s in snapshots]),
+                     snapshot_damage=np.array([s[1] for s in snapshots]),
+                     wall_s=time.perf_counter() - start)
+
+
+# --- time-step rules ---------------------------------------------------------------------------------
+
+def p_wave_speed(law) -> float:
+    """c_p = sqrt(E0 / rho), the facet-level longitudinal wave speed."""
+    return math.sqrt(law.E0 / law.rho)
+
+
+def elastic_limit_displacement(problem: Problem, ft: float) -> float:
+    """u_el: the load-point displacement at which the linear static solution first reaches
+    E0 sqrt(eps_N^2 + alpha eps_T^2) = f_t on some facet (a step-size estimate only)."""
+    b, kin = problem.boundary, problem.kin
+    K = kin.stiffness(problem.elastic_diag)
+    q = np.zeros(b.n_dofs)
+    q[b.prescribed] = b.prescribed_values(1.0)
+    rhs = -(K @ q)[b.free]
+    q[b.free] = spla.splu(problem.system.matrix(K, 0.0).tocsc(), permc_spec="COLAMD").solve(rhs)
+    eps = kin.strain(q)
+    eq = problem.law.E0 * np.sqrt(eps[:, 0] ** 2 + problem.law.alpha * (eps[:, 1] ** 2 + eps[:, 2] ** 2))
+    return ft / float(eq.max())
+
+
+def default_time_step(problem: Problem, l_min: float, ft: float) -> float:
+    """Dynamic: dt = min(WAVE_FRACTION l_min / c_p, (u_el / rate) / STEPS_TO_ELASTIC_LIMIT_DYNAMIC).
+    Quasi-static: dt = (u_el / STEPS_TO_ELASTIC_LIMIT_STATIC) / rate (a displacement increment)."""
+    u_el = elastic_limit_displacement(problem, ft)
+    rate = problem.history.rate
+    if problem.dynamic:
+        return min(WAVE_FRACTION * l_min / p_wave_speed(problem.law),
+                   u_el / rate / STEPS_TO_ELASTIC_LIMIT_DYNAMIC)
+    return u_el / STEPS_TO_ELASTIC_LIMIT_STATIC / rate

@@ -1,0 +1,115 @@
+"""Newmark integration of the implicit engine: energy conservation, convergence order in dt,
+energy balance with damage (paper section 2.2, damage-law.md 5)."""
+import numpy as np
+import pytest
+import scipy.linalg
+
+from lattice_ref import solver
+from lattice_ref.boundary import Boundary
+from lattice_ref.kinematics import FacetKinematics, mass_matrix
+from lattice_ref.loading import LoadHistory
+from lattice_ref.material import DamageLaw, ElasticLaw
+from lattice_ref.mesh import regular_mesh
+from lattice_ref.params import MATERIAL_DEFAULTS
+from lattice_ref.specimens import build_mesh, make_specimen
+
+ELASTIC = ElasticLaw.from_macro(E=MATERIAL_DEFAULTS["E"], nu=MATERIAL_DEFAULTS["nu"],
+                                rho=MATERIAL_DEFAULTS["rho"])
+
+
+def _free_free(mesh) -> Boundary:
+    n = 6 * mesh.n_particles
+    empty = np.zeros(0, dtype=np.int64)
+    return Boundary(n_dofs=n, free=np.arange(n), prescribed=empty, driven=np.zeros(0),
+                    support_weight=np.zeros(0), direction=np.zeros(3))
+
+
+def _vibration(mesh, dt, n_steps, q0, v0, newmark=solver.Newmark()):
+    problem = solver.make_problem(mesh, ELASTIC, LoadHistory(1.0), newmark, _free_free(mesh))
+    state = solver.init_state(problem, q0, v0)
+    tol = solver.Tolerances(force=1e-10)
+    result = solver.run(problem, state, solver.Controls(dt=dt, t_end=n_steps * dt), tol)
+    assert result.complete and len(result.iterations) == n_steps
+    return problem, result
+
+
+def test_newmark_parameters_are_checked():
+    solver.Newmark(0.3025, 0.6)                  # 2 beta >= gamma >= 1/2
+    for beta, gamma in ((0.25, 0.6), (0.2, 0.5), (0.25, 0.4), (0.0, 0.5)):
+        with pytest.raises(ValueError, match="2 beta >= gamma >= 1/2"):
+            solver.Newmark(beta, gamma)
+
+
+def test_free_vibration_conserves_energy():
+    """Average acceleration (1/4, 1/2) on a linear free-free lattice: T + E constant to 1e-8 over
+    1,000 steps (the scheme conserves the discrete energy exactly)."""
+    mesh = regular_mesh((5, 4, 3), 0.01, jitter=0.2, seed=2)
+    rng = np.random.default_rng(1)
+    n = 6 * mesh.n_particles
+    dt = 0.5 * 0.01 / solver.p_wave_speed(ELASTIC)
+    problem, result = _vibration(mesh, dt, 1000, 1e-6 * rng.standard_normal(n),
+                                 1e-2 * rng.standard_normal(n))
+    total = result.response["kinetic_J"] + result.response["elastic_J"]
+    drift = np.abs(total - total[0]).max() / total[0]
+    print(f"\nfree vibration, 1000 steps: max |dE|/E = {drift:.2e}")
+    assert result.response["elastic_J"].max() > 0.1 * total[0]     # it does oscillate
+    assert drift < 1e-8
+
+
+def test_displacement_converges_with_second_order_in_dt():
+    """Errors against the modal solution q(t) = sum_k phi_k (a_k cos w t + b_k/w sin w t) of the
+    linear system M q'' + K q = 0 at T; halving dt divides the error by 4."""
+    mesh = regular_mesh((3, 2, 2), 0.01, jitter=0.2, seed=5)
+    kin = FacetKinematics(mesh)
+    K = kin.stiffness(kin.elastic_diag(ELASTIC)).toarray()
+    M = mass_matrix(mesh, ELASTIC.rho).toarray()
+    w2, phi = scipy.linalg.eigh(K, M)
+    omega = np.sqrt(np.clip(w2, 0, None))
+    rng = np.random.default_rng(4)
+    n = K.shape[0]
+    q0, v0 = 1e-6 * rng.standard_normal(n), 1e-3 * rng.standard_normal(n)
+    T = 20 * 2 * np.pi / omega.max()
+    a, b = phi.T @ M @ q0, phi.T @ M @ v0
+    rigid = omega < 1e-6 * omega.max()
+    modal = np.where(rigid, a + b * T, a * np.cos(omega * T) + b * np.sin(omega * T) / np.where(rigid, 1, omega))
+    exact = phi @ modal
+    errors = []
+    for steps in (800, 1600, 3200):
+        _, result = _vibration(mesh, T / steps, steps, q0, v0)
+        errors.append(np.linalg.norm(result.state.q - exact) / np.linalg.norm(exact))
+    orders = np.log2(np.array(errors[:-1]) / np.array(errors[1:]))
+    print(f"\nrelative errors {np.array(errors)}, observed orders {orders}")
+    assert errors[-1] < 0.05
+    assert np.all(np.abs(orders - 2) < 0.1)
+
+
+@pytest.fixture(scope="module")
+def damaging_run():
+    mesh = build_mesh(make_specimen("prism", size_x=0.05, size_y=0.1, size_z=0.03), 0.01, 2)
+    law = DamageLaw.from_macro(**MATERIAL_DEFAULTS)
+    problem = solver.make_problem(mesh, law, LoadHistory(1.0, ramp_t0=2e-5))
+    dt = 0.5 * 0.01 / solver.p_wave_speed(law)
+    return solver.run(problem, solver.init_state(problem), solver.Controls(dt=dt, u_end=6e-5))
+
+
+def test_energy_balance_during_a_damaging_run(damaging_run):
+    """External work = kinetic + elastic + dissipated (to 1 %) while the prism cracks; the
+    dissipated energy is a sizeable part of the work, so the check is not void."""
+    r = damaging_run.response
+    work = r["external_work_J"][-1]
+    error = damaging_run.energy_balance_relative()
+    print(f"\ndamaging dynamic run: W = {work:.4g} J, T = {r['kinetic_J'][-1]:.4g} J, "
+          f"E = {r['elastic_J'][-1]:.4g} J, D = {r['dissipated_J'][-1]:.4g} J, "
+          f"max balance error {error:.3%} of W, {len(damaging_run.iterations)} steps, "
+          f"{damaging_run.iterations.sum()} Newton iterations")
+    assert damaging_run.complete
+    assert r["dissipated_J"][-1] > 0.2 * work
+    assert error < 0.01
+
+
+def test_support_and_load_force_differ_by_inertia(damaging_run):
+    """In dynamics the support sees the load later than the platen (wave transit)."""
+    r = damaging_run.response
+    first_load = r["time_s"][np.argmax(np.abs(r["force_N"]) > 1.0)]
+    first_support = r["time_s"][np.argmax(np.abs(r["support_force_N"]) > 1.0)]
+    assert first_support > first_load

@@ -1,0 +1,158 @@
+"""Kinematics, assembly and mass of the implicit engine on Voronoi prisms (damage-law.md 1, 4.5)."""
+import numpy as np
+import pytest
+
+from lattice_ref import solver
+from lattice_ref.boundary import Boundary, make_boundary, particle_dofs
+from lattice_ref.kinematics import FacetKinematics, mass_matrix, rigid_motion
+from lattice_ref.loading import LoadHistory
+from lattice_ref.material import DamageLaw, ElasticLaw
+from lattice_ref.params import MATERIAL_DEFAULTS
+from lattice_ref.specimens import build_mesh, make_specimen
+
+E, NU, RHO = MATERIAL_DEFAULTS["E"], MATERIAL_DEFAULTS["nu"], MATERIAL_DEFAULTS["rho"]
+SIZE = (0.1, 0.1, 0.05)
+
+
+@pytest.fixture(scope="module")
+def prism():
+    return build_mesh(make_specimen("prism", size_x=SIZE[0], size_y=SIZE[1], size_z=SIZE[2]), 0.01, 1)
+
+
+@pytest.fixture(scope="module")
+def damage_law():
+    return DamageLaw.from_macro(**MATERIAL_DEFAULTS)
+
+
+def test_rigid_motion_gives_no_strain_and_no_force(prism, damage_law):
+    kin = FacetKinematics(prism)
+    centre = prism.nucleus.mean(0)
+    for translation, rotation in (([1e-3, -2e-3, 0.5e-3], [0, 0, 0]),
+                                  ([0, 0, 0], [1e-4, -2e-4, 3e-4]),
+                                  ([2e-4, 1e-4, -1e-4], [-1e-4, 5e-5, 2e-4])):
+        q = rigid_motion(prism, translation, rotation, about=centre)
+        eps = kin.strain(q)
+        assert np.abs(eps).max() < 1e-15
+        sigma, _ = damage_law.stress(eps, damage_law.initial_state(prism.n_facets),
+                                     damage_law.facet_constants(prism.facet_length))
+        f = kin.internal_force(sigma)
+        assert np.abs(f).max() < 1e-6   # N; a 1e-3 strain would give ~1e4 N
+
+
+def test_uniform_strain_gives_projected_facet_strains(prism):
+    """q_i = (G x_i, w) for a displacement gradient G = eps + W (w the axial vector of W): the jump
+    at the facet is (G - W) L n = eps L n, so every facet strain is R eps n, i.e. eps_N = n.eps.n,
+    eps_M = t1.eps.n, eps_L = t2.eps.n (exact for rigid particles)."""
+    rng = np.random.default_rng(3)
+    G = 1e-4 * rng.standard_normal((3, 3))
+    W = 0.5 * (G - G.T)
+    w = np.array([W[2, 1], W[0, 2], W[1, 0]])
+    q = np.concatenate([prism.nucleus @ G.T, np.tile(w, (prism.n_particles, 1))], 1).ravel()
+    eps = FacetKinematics(prism).strain(q)
+    n, t1, t2 = prism.facet_normal, prism.facet_tangent1, prism.facet_tangent2
+    gn = n @ (G - W).T
+    expected = np.stack([np.sum(n * gn, 1), np.sum(t1 * gn, 1), np.sum(t2 * gn, 1)], 1)
+    np.testing.assert_allclose(eps, expected, rtol=0, atol=1e-12 * np.abs(G).max())
+
+
+def test_internal_force_equals_secant_stiffness_times_q(prism, damage_law):
+    """Taylor test of the assembly: f_int(q) = K q exactly in the elastic range; f_int(q + h dq) -
+    f_int(q) = h K dq for every h; and with damage f_int(q) = K_s(D(q)) q (secant law)."""
+    kin = FacetKinematics(prism)
+    consts = damage_law.facet_constants(prism.facet_length)
+    virgin = damage_law.initial_state(prism.n_facets)
+    K = kin.stiffness(kin.elastic_diag(damage_law))
+    rng = np.random.default_rng(0)
+    q = 1e-7 * rng.standard_normal(kin.n_dofs)
+    dq = 1e-7 * rng.standard_normal(kin.n_dofs)
+    assert np.abs(damage_law.stress(kin.strain(q + dq), virgin, consts)[1].damage).max() == 0
+    f = lambda x: kin.internal_force(damage_law.stress(kin.strain(x), virgin, consts)[0])  # noqa: E731
+    scale = np.linalg.norm(K @ q)
+    assert np.linalg.norm(f(q) - K @ q) <= 1e-12 * scale
+    for h in (1.0, 0.1, 0.01):
+        assert np.linalg.norm(f(q + h * dq) - f(q) - h * (K @ dq)) <= 1e-12 * scale
+    q_big = 3e-4 * rng.standard_normal(kin.n_dofs)          # far beyond the elastic limit
+    sigma, trial = damage_law.stress(kin.strain(q_big), virgin, consts)
+    assert (trial.damage > 0.1).mean() > 0.5
+    K_s = kin.stiffness(damage_law.secant(trial))
+    f_big = kin.internal_force(sigma)
+    assert np.linalg.norm(f_big - K_s @ q_big) <= 1e-12 * np.linalg.norm(f_big)
+
+
+def test_mass_and_inertia_about_the_centroid(prism):
+    """Rigid motions about the box centre G: P^T M P = [[m I, 0], [0, J_G]] with m = rho V and
+    the box tensor J_G = m/12 diag(b^2 + c^2, a^2 + c^2, a^2 + b^2)."""
+    M = mass_matrix(prism, RHO)
+    G = 0.5 * np.array(SIZE)
+    basis = [rigid_motion(prism, e, [0, 0, 0], G) for e in np.eye(3)] + \
+            [rigid_motion(prism, [0, 0, 0], e, G) for e in np.eye(3)]
+    P = np.array(basis).T
+    rigid = P.T @ (M @ P)
+    a, b, c = SIZE
+    m = RHO * a * b * c
+    expected = np.zeros((6, 6))
+    expected[:3, :3] = m * np.eye(3)
+    expected[3:, 3:] = m / 12 * np.diag([b * b + c * c, a * a + c * c, a * a + b * b])
+    np.testing.assert_allclose(np.trace(rigid[:3, :3]) / 3, m, rtol=1e-10)
+    np.testing.assert_allclose(rigid[:3, :3], expected[:3, :3], rtol=0, atol=1e-10 * m)
+    j = expected[3, 3]
+    np.testing.assert_allclose(rigid[3:, 3:], expected[3:, 3:], rtol=0, atol=1e-9 * j)
+    np.testing.assert_allclose(rigid[:3, 3:], 0, atol=1e-10 * m * a)
+    assert (M != M.T).nnz == 0
+    off = M.copy()
+    off.setdiag(0)
+    assert off.count_nonzero() > 0       # consistent, not lumped: rotation-translation coupling
+
+
+def _uniaxial_boundary(mesh, u_direction=-1.0) -> Boundary:
+    """Frictionless platens: bottom (support) and top (load) particles have prescribed u_y (0 and
+    u) and zero rotations; their lateral translations are free, except x, z of one bottom particle
+    and z of another (against rigid motion)."""
+    bottom, top = np.asarray(mesh.support), np.asarray(mesh.load)
+    n_dofs = 6 * mesh.n_particles
+    fixed = [6 * p + k for p in bottom for k in (1, 3, 4, 5)] + [6 * p + k for p in top for k in (1, 3, 4, 5)]
+    a = bottom[np.argmin(mesh.nucleus[bottom, 0])]
+    b = bottom[np.argmax(mesh.nucleus[bottom, 0])]
+    fixed += [6 * a, 6 * a + 2, 6 * b + 2]
+    prescribed = np.unique(fixed)
+    driven = np.zeros(len(prescribed))
+    driven[np.isin(prescribed, 6 * top + 1)] = u_direction
+    support_weight = np.zeros(len(prescribed))
+    support_weight[np.isin(prescribed, 6 * bottom + 1)] = u_direction
+    return Boundary(n_dofs=n_dofs, free=np.setdiff1d(np.arange(n_dofs), prescribed),
+                    prescribed=prescribed, driven=driven, support_weight=support_weight,
+                    direction=np.array([0.0, u_direction, 0.0]))
+
+
+def test_static_compression_modulus_and_poisson_ratio(prism):
+    """Uniaxial compression between frictionless platens: E_macro = (F/A)/(u/H) within 15 % of
+    E = 32.2 GPa (E0, alpha from Eq. (3) hold for random Voronoi); nu from the lateral strain."""
+    law = ElasticLaw.from_macro(E=E, nu=NU, rho=RHO)
+    problem = solver.make_problem(prism, law, LoadHistory(1.0), None, _uniaxial_boundary(prism))
+    u = 1e-5
+    state, its = solver.step(problem, solver.init_state(problem), u, solver.Tolerances(),
+                             solver.LinearSolver("modified"))
+    assert state is not None and its >= 1
+    a, h, c = SIZE
+    modulus = (state.force / (a * c)) / (u / h)
+    disp = state.q.reshape(-1, 6)[:, :3]
+    x = prism.nucleus - prism.nucleus.mean(0)
+    grad = np.linalg.lstsq(np.c_[x, np.ones(len(x))], disp, rcond=None)[0][:3].T   # u = grad x + c
+    eps_y = grad[1, 1]
+    poisson = -0.5 * (grad[0, 0] + grad[2, 2]) / eps_y
+    print(f"\nVoronoi prism {prism.n_particles} particles: E_macro = {modulus / 1e9:.3f} GPa "
+          f"({modulus / E - 1:+.1%} vs {E / 1e9:g} GPa), nu = {poisson:.3f} (input {NU}); "
+          f"fitted eps_y = {eps_y:.4e} vs u/H = {-u / h:.4e} (E from the fitted strain "
+          f"{state.force / (a * c) / -eps_y / 1e9:.3f} GPa)")
+    assert abs(modulus / E - 1) < 0.15
+    assert 0.05 < poisson < 0.3
+
+
+def test_boundary_partition(prism):
+    b = make_boundary(prism)
+    assert len(b.free) + len(b.prescribed) == b.n_dofs
+    np.testing.assert_array_equal(np.sort(np.concatenate([b.free, b.prescribed])), np.arange(b.n_dofs))
+    qp = b.prescribed_values(2e-3)
+    load_y = np.isin(b.prescribed, particle_dofs(prism.load)[1::6])
+    np.testing.assert_allclose(qp[load_y], 2e-3 * prism.info["load_direction"][1])
+    assert np.count_nonzero(qp) == len(prism.load)
