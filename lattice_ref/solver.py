@@ -180,7 +180,7 @@ class LinearSolver:
     def solve(self, build, b: np.ndarray, exact: bool = False) -> tuple[np.ndarray, bool]:
         """``exact`` (modified kind): solve with the current A by CG preconditioned with the cached
         factorisation, refactored when CG needs more than ``reuse_iterations``."""
-        start = time.perf_counter()
+        start, assembly = time.perf_counter(), self.stats["assembly_s"]
         changed = True
         if self.kind == "modified" and exact:
             A = build()
@@ -210,7 +210,7 @@ class LinearSolver:
             self._uses += 1
             x = self._lu.solve(b)
         self.stats["solves"] += 1
-        self.stats["solve_s"] += time.perf_counter() - start
+        self.stats["solve_s"] += time.perf_counter() - start - (self.stats["assembly_s"] - assembly)
         return x, changed
 
     def _factor(self, A):
