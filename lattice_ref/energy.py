@@ -3,9 +3,10 @@
 - kinetic  T = 1/2 v^T M v;
 - elastic  E = sum_k A_k L_k 1/2 s_k . eps_k, s = (1 - D) D_e eps (recoverable: unloading is
   secant to the origin, damage-law.md 2.5);
-- dissipated, per accepted step: sum_k A_k L_k 1/2 eps_mid^T D_e eps_mid (D_new - D_old), the
-  damage law's dissipation rate -dpsi/dD D' with psi = 1/2 (1 - D) eps^T D_e eps, at the step's
-  midpoint strain eps_mid = (eps_old + eps_new)/2;
+- dissipated, per accepted step: sum_k A_k L_k 1/2 eps_old^T D_e eps_new (D_new - D_old). With
+  s = (1 - D) D_e eps this is exactly the trapezoidal facet work 1/2 (s_old + s_new).(eps_new -
+  eps_old) minus the change of elastic energy, so that the balance closes to the solver's
+  tolerance (the YADE kernel, yade_scripts/kernel.py, accumulates the same expression);
 - external work, per step: the trapezoid 1/2 (r_old + r_new) . (q_p,new - q_p,old) of the
   reactions r at all prescribed DOFs.
 """
@@ -26,9 +27,9 @@ def elastic(law, weight: np.ndarray, eps: np.ndarray, facets) -> float:
 
 def dissipation_increment(weight: np.ndarray, elastic_diag: np.ndarray, eps_old: np.ndarray,
                           eps_new: np.ndarray, damage_old: np.ndarray, damage_new: np.ndarray) -> float:
-    """sum_k A_k L_k 1/2 eps_mid^T D_e eps_mid (D_new - D_old), eps_mid = (eps_old + eps_new)/2."""
-    mid = 0.5 * (eps_old + eps_new)
-    return float(weight @ (0.5 * np.sum(elastic_diag * mid * mid, axis=1) * (damage_new - damage_old)))
+    """sum_k A_k L_k 1/2 eps_old^T D_e eps_new (D_new - D_old)."""
+    return float(weight @ (0.5 * np.sum(elastic_diag * eps_old * eps_new, axis=1)
+                           * (damage_new - damage_old)))
 
 
 def work_increment(reaction_old: np.ndarray, reaction_new: np.ndarray, qp_old: np.ndarray,

@@ -58,4 +58,4 @@ def test_static_tension_dissipates_about_gt_times_the_crack_area(tension):
           f"{result.wall_s:.1f} s")
     assert np.all(r["kinetic_J"] == 0)
     assert 1.0 <= ratio <= 3.0
-    assert result.energy_balance_relative() < 0.05
+    assert result.energy_balance_relative() < 0.01
