@@ -11,9 +11,10 @@ default_time_step): dynamic dt = min(0.5 l_min / c_p, t_el / 10), c_p = sqrt(E0/
 time to the linear-elastic first-cracking displacement u_el; quasi-static du = u_el / 20. The step
 is cut on non-convergence and grown back after easy steps.
 
-Stops at --u-end (default 2 mm) or --t-end, or once the force has fallen below --stop-fraction
-(default 0.05, 0 = off) of its peak after the load point has moved twice the displacement at the
-peak (the YADE engine's rule). Exit status: 0 complete; 1 stopped early (no convergence below the
+Stops at --u-end (default 2 mm) or --t-end, or by the post-peak rule both engines share
+(lattice_ref.stopping): once the force has stayed below --stop-fraction (default 0.05, 0 = off) of
+its peak while the load point moved by a tenth of the end displacement (and at least by the
+displacement at the peak). Exit status: 0 complete; 1 stopped early (no convergence below the
 minimum step, or Ctrl-C): results written with "complete": false; 2 bad input: nothing written.
 """
 from __future__ import annotations
@@ -26,6 +27,8 @@ import sys
 import time
 
 import numpy as np
+
+from .stopping import STOP_WINDOW_FRACTION
 
 PROG = "python3 -m lattice_ref run"
 DEFAULT_U_END = 2e-3
@@ -173,8 +176,11 @@ def main(argv: list[str] | None = None) -> int:
         mesh, law, material, specimen, problem, newmark, static, out = _setup(args)
         dt = args.dt or solver.default_time_step(problem, args.lmin, material["ft"])
         u_end = args.u_end or (math.inf if args.t_end else DEFAULT_U_END)
-        controls = solver.Controls(dt=dt, t_end=args.t_end or math.inf, u_end=u_end,
-                                   drop_fraction=args.stop_fraction or None)
+        t_end = args.t_end or math.inf
+        travel = u_end if math.isfinite(u_end) else float(problem.history.displacement(t_end))
+        controls = solver.Controls(dt=dt, t_end=t_end, u_end=u_end,
+                                   drop_fraction=args.stop_fraction or None,
+                                   drop_window=STOP_WINDOW_FRACTION * travel)
         tol = solver.Tolerances(force=args.tol_force, energy=args.tol_energy,
                                 max_iterations=args.max_iterations)
     except (ValueError, FileExistsError, _BadInput) as err:

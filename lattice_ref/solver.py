@@ -39,6 +39,7 @@ from .boundary import Boundary, make_boundary
 from .kinematics import FacetKinematics, mass_matrix
 from .loading import LoadHistory
 from .mesh import Mesh
+from .stopping import PostPeakStop
 
 WAVE_FRACTION = 0.5            # dynamic dt <= WAVE_FRACTION l_min / c_p, c_p = sqrt(E0 / rho)
 STEPS_TO_ELASTIC_LIMIT_DYNAMIC = 10   # dynamic dt <= (u_el / rate) / this
@@ -394,7 +395,8 @@ class Controls:
     dt: float                         # nominal step length [s]
     t_end: float = math.inf           # stop time [s]
     u_end: float = math.inf           # stop displacement [m]
-    drop_fraction: float | None = None  # stop when F < drop_fraction * peak once u >= 2 u_peak
+    drop_fraction: float | None = None  # post-peak stop (lattice_ref.stopping.PostPeakStop) ...
+    drop_window: float = 0.0          # ... over this load-point travel [m]
     dt_min_fraction: float = 1e-4     # give up below dt_min_fraction * dt
     cut: float = 0.5                  # step factor after non-convergence
     grow: float = 1.25                # step factor after an easy step, up to dt
@@ -410,8 +412,8 @@ class Controls:
             raise ValueError(f"t_end and u_end must be > 0, got {self.t_end}, {self.u_end}")
         if math.isinf(self.t_end) and math.isinf(self.u_end):
             raise ValueError("give an end time or an end displacement")
-        if self.drop_fraction is not None and not 0 < self.drop_fraction < 1:
-            raise ValueError(f"drop fraction must lie in (0, 1), got {self.drop_fraction}")
+        if self.drop_fraction is not None:
+            PostPeakStop(self.drop_fraction, self.drop_window)   # validates both
 
 
 RESPONSE_FIELDS = {"time_s": "t", "displacement_m": "u", "force_N": "force",
@@ -454,7 +456,7 @@ def run(problem: Problem, state: State, controls: Controls, tol: Tolerances = To
     or more are taken with ``step(robust=True)``) and grown back by ``controls.grow`` after a step with
     at most ``easy_iterations``; below ``dt_min_fraction * dt`` the run stops with
     ``complete=False``. ``observer(state, info)`` is called after every accepted step (progress).
-    The post-peak stop (as the YADE engine's): F < drop_fraction * peak once u >= 2 u_peak.
+    The post-peak stop is the rule both engines share (lattice_ref.stopping.PostPeakStop).
     Ctrl-C stops the run and returns what was computed (incomplete)."""
     start = time.perf_counter()
     linear = linear or LinearSolver("cg" if problem.dynamic else "modified", rtol=tol.linear)
@@ -468,6 +470,8 @@ def run(problem: Problem, state: State, controls: Controls, tol: Tolerances = To
     dt, rejected = controls.dt, 0
     robust_below = controls.dt * controls.cut ** controls.robust_after * (1 + 1e-9)
     stop_reason, complete = None, False
+    stopper = (PostPeakStop(controls.drop_fraction, controls.drop_window)
+               if controls.drop_fraction is not None else None)
     try:
         while stop_reason is None:
             if state.t >= t_stop * (1 - 1e-12):
@@ -499,9 +503,8 @@ def run(problem: Problem, state: State, controls: Controls, tol: Tolerances = To
                 snapshots.append((state.t, state.facets.damage.copy()))
             if state.force > peak[0]:
                 peak = (state.force, state.facets.damage.copy(), state.t, state.u)
-            elif (controls.drop_fraction is not None and peak[0] > 0 and state.u >= 2 * peak[3]
-                  and state.force < controls.drop_fraction * peak[0]):
-                stop_reason, complete = f"force below {controls.drop_fraction:g} of the peak", True
+            if stopper is not None and stopper.update(state.u, state.force):
+                stop_reason, complete = stopper.reason, True
             if observer is not None:
                 observer(state, {"step": len(iterations), "iterations": its, "dt": dt_try,
                                  "t_stop": t_stop, "peak_force": peak[0]})

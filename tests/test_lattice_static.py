@@ -29,7 +29,7 @@ def test_static_tension_localizes_into_one_crack(tension):
     than the specimen: a single localized crack (diffuse pre-peak damage D < 0.99 is spread
     over the height)."""
     mesh, law, result = tension
-    assert result.complete and result.stop_reason.startswith("force below")
+    assert result.complete and result.stop_reason.startswith("load force below")
     damage = result.state.facets.damage
     open_ = damage > 0.99
     projected = np.sum(mesh.facet_area[open_] * np.abs(mesh.facet_normal[open_, 1]))

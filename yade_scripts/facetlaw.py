@@ -56,6 +56,7 @@ from yade.wrapper import Body, ForceResetter, NewtonIntegrator, PyRunner, Sphere
 
 from lattice_ref.loading import LoadHistory
 from lattice_ref.mesh import Mesh
+from lattice_ref.stopping import PostPeakStop
 from yade_scripts.kernel import critical_time_step, facet_arrays, facet_forces, principal_frames
 
 O = yade.Omega()
@@ -132,15 +133,13 @@ class FacetLawEngine:
         self.load_states = [self.states[i] for i in mesh.load]
         self.direction = np.asarray(mesh.info["load_direction"], dtype=float)
         self.record_every, self.snapshot_every = record_every, snapshot_every
-        self.stop_fraction, self.stop_window = stop_fraction, stop_window
+        self.stopper = PostPeakStop(stop_fraction, stop_window) if stop_fraction > 0 else None
         self.step = 0
         self.dissipated = self.work = 0.0
         self.force = self.disp = 0.0
         self.energy0 = None
         self.rows, self.pending = [], None
         self.snapshot_time, self.snapshot_damage = [], []
-        self.peak = self.disp_at_peak = 0.0
-        self.below_from = None      # displacement since which force < stop_fraction x peak
         self.failure = self.stop_reason = None
         self.timers = np.zeros(4)   # read, kernel, write, rest of the callable [s]
         self.ramp_end = history.ramp_t0 + self.dt if history else -1.0
@@ -225,16 +224,8 @@ class FacetLawEngine:
                             f"the time step {self.dt:.4g} s "
                             f"(dt_crit {self.dt_crit:.4g} s) is too large "
                             "or the input is unphysical")
-        if head[2] > self.peak:
-            self.peak, self.disp_at_peak = head[2], head[1]
-        if head[2] >= self.stop_fraction * self.peak:
-            self.below_from = None
-        elif self.below_from is None:
-            self.below_from = head[1]
-        if self.stop_fraction > 0 and self.below_from is not None and \
-                head[1] - self.below_from >= max(self.disp_at_peak, self.stop_window):
-            self.stop_reason = (f"load force below {self.stop_fraction:g} x peak over "
-                                f"{1e3 * (head[1] - self.below_from):.4g} mm")
+        if self.stopper is not None and self.stopper.update(head[1], head[2]):
+            self.stop_reason = self.stopper.reason
 
     def finish(self):
         """Close the last pending row (after the last O.step, the velocities are at n+1/2)."""
@@ -267,7 +258,8 @@ def build(mesh: Mesh, law, history: LoadHistory | None, dt_safety: float = DT_SA
     """Add the particles, boundaries and engines of ``mesh`` to ``O``; returns the engine.
 
     ``history`` None holds the driven particles in place. ``record_every`` defaults to about
-    ``ROWS`` rows up to ``t_end``; ``stop_fraction`` > 0 stops the run once the load force has
+    ``ROWS`` rows up to ``t_end``; ``stop_fraction`` > 0 stops the run by the rule both engines
+    share (lattice_ref.stopping.PostPeakStop): once the load force has
     stayed below that fraction of its peak while the load point moved by ``stop_window`` [m] and
     by the displacement at the peak (a window long enough that the oscillations after the elastic
     spike of an abrupt start do not stop a run)."""

@@ -31,6 +31,7 @@ from lattice_ref import params as lr_params                                     
 from lattice_ref.geometry import DisconnectedCellError                            # noqa: E402
 from lattice_ref.loading import LoadHistory                                       # noqa: E402
 from lattice_ref.specimens import SPECIMENS, build_mesh, check_l_min, make_specimen  # noqa: E402
+from lattice_ref.stopping import STOP_WINDOW_FRACTION                             # noqa: E402
 
 PROG, SPECIMEN = "lspecimen.py", "lspecimen"
 QUASI_STATIC_RATE = 0.01     # m/s, as verification.findings.DYNAMIC_THRESHOLD_M_S
@@ -174,7 +175,7 @@ def main(argv) -> int:
               f"m/s (smooth start over {QS_RAMP_M:g} m), times x {time_scale:.4g}")
     engine = facetlaw.build(mesh, law, history, dt_safety=opts["dt_safety"], t_end=t_end,
                             stop_fraction=opts["stop_fraction"],
-                            stop_window=0.1 * float(history.displacement(t_end)))
+                            stop_window=STOP_WINDOW_FRACTION * float(history.displacement(t_end)))
     try:
         status = facetlaw.run(engine, t_end)
     except facetlaw.Diverged as err:
