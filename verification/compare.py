@@ -12,7 +12,7 @@ import pandas as pd
 from lattice_ref.mesh import Mesh
 from lattice_ref.results import read_results
 
-SUMMARY_KEYS = ("engine", "rate_m_s", "elastic", "seed", "l_min_m", "peak_force_N",
+SUMMARY_KEYS = ("engine", "rate_m_s", "elastic", "seed", "l_min_m", "dt_s", "peak_force_N",
                 "disp_at_peak_m", "time_at_peak_s", "complete", "wall_s", "steps")
 
 

@@ -24,9 +24,9 @@ def add_crack_angles(table: pd.DataFrame, meshes: dict) -> pd.DataFrame:
 
 
 def engine_pairs(table: pd.DataFrame) -> pd.DataFrame:
-    """Runs of the same case (specimen, rate, elastic, seed, l_min) by both engines, compared."""
+    """Runs of the same case (specimen, rate, elastic, seed, l_min, dt) by both engines, compared."""
     rows = []
-    keys = ["specimen", "rate_m_s", "elastic", "seed", "l_min_m"]
+    keys = ["specimen", "rate_m_s", "elastic", "seed", "l_min_m", "dt_s"]
     for key, group in table.groupby(keys, dropna=False):
         engines = group.set_index("engine")["folder"]
         if {"lattice_ref", "yade"} <= set(engines.index):
@@ -38,6 +38,38 @@ def engine_pairs(table: pd.DataFrame) -> pd.DataFrame:
                          **{k: v for k, v in diff.items() if k != "range"},
                          "yade": engines["yade"], "lattice_ref": engines["lattice_ref"]})
     return pd.DataFrame(rows)
+
+
+def plot_engine_pairs(path: str, pairs: pd.DataFrame) -> None:
+    """Force histories of both engines at the finest dt of each case, and the difference vs dt."""
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    fig, (ax_f, ax_d) = plt.subplots(1, 2, figsize=(11, 4.3))
+    for elastic, group in pairs.groupby("elastic"):
+        finest = group.sort_values("dt_s").iloc[0]
+        label = "elastic" if elastic else "damage"
+        for engine, style in (("yade", "-"), ("lattice_ref", "--")):
+            r = read_results(finest[engine])["response"]
+            ax_f.plot(1e6 * r["time_s"], 1e-3 * r["force_N"], style, lw=1,
+                      label=f"{engine} {label}, dt {finest['dt_s']:.3g} s")
+        g = group.sort_values("dt_s")
+        ax_d.loglog(g["dt_s"], g["rel_l2_diff"], "o-", label=f"{label}: relative L2")
+        ax_d.loglog(g["dt_s"], np.abs(g["peak_rel_diff"]), "s--", label=f"{label}: |peak|")
+    dts = np.sort(pairs["dt_s"].unique())
+    if len(dts) > 1:
+        ref = pairs["rel_l2_diff"].max()
+        ax_d.loglog(dts, ref * (dts / dts[-1]) ** 2, ":", color="0.5", label="slope 2")
+    ax_f.set_xlabel("time [us]")
+    ax_f.set_ylabel("load force [kN]")
+    ax_d.set_xlabel("time step dt [s]")
+    ax_d.set_ylabel("YADE vs lattice_ref difference")
+    for ax in (ax_f, ax_d):
+        ax.grid(alpha=0.3)
+        ax.legend(fontsize=7)
+    fig.tight_layout()
+    fig.savefig(path, dpi=120)
+    plt.close(fig)
 
 
 def plot_overview(path: str, table: pd.DataFrame) -> None:
@@ -98,6 +130,8 @@ def write_report(out_dir: str, folders, meshes: dict | None = None, extra_sectio
         pairs.to_csv(os.path.join(tmp, "engine_pairs.csv"), index=False)
         if not table.empty:
             plot_overview(os.path.join(tmp, "overview.png"), table)
+        if not pairs.empty:
+            plot_engine_pairs(os.path.join(tmp, "engine_pairs.png"), pairs)
         with open(os.path.join(tmp, "report.md"), "w") as f:
             f.write("# Verification report\n\n## Runs\n\n")
             f.write(markdown(table.drop(columns=["folder"])))
