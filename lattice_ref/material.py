@@ -25,6 +25,9 @@ idx   name        meaning
 8     P_KC        initial compressive hardening modulus K_c [Pa]
 9     P_NC        compression exponent n_c [-]
 10    P_OMEGA0    transition angle omega_0 [rad]
+11    P_SLOPE0    sqrt(alpha) tan(omega_0): omega >= omega_0 <=> eps_N >= P_SLOPE0 eps_T
+12    P_ELASTIC   a strain below the envelope in every direction,
+                  (1 - 1e-6) min_omega sigma_0(omega) / E_0 (fast elastic path)
 ====  ==========  =====================================================
 
 The elastic law fills only indices 0-2 (the rest are zero).
@@ -37,8 +40,9 @@ import numba
 import numpy as np
 from scipy.optimize import brentq
 
-P_KIND, P_E0, P_ALPHA, P_FT, P_SA, P_MU, P_FC, P_BETA, P_KC, P_NC, P_OMEGA0 = range(11)
-P_SIZE = 11
+P_KIND, P_E0, P_ALPHA, P_FT, P_SA, P_MU, P_FC, P_BETA, P_KC, P_NC, P_OMEGA0, P_SLOPE0, P_ELASTIC = \
+    range(13)
+P_SIZE = 13
 KIND_ELASTIC, KIND_DAMAGE = 0.0, 1.0
 SHEAR_SOFTENING_FORMS = ("oas", "energy")
 
@@ -115,20 +119,25 @@ def facet_stress(eN, eM, eL, D_old, eNmax_old, eTmax_old, K_t, n_t, p):
     if p[P_KIND] == KIND_DAMAGE:
         eT = math.sqrt(eM * eM + eL * eL)
         eps_eq = math.sqrt(eN * eN + alpha * eT * eT)
-        if eps_eq > 0.0:
+        # fast elastic path: chi <= max(eps_eq, e_max) in every branch of 2.5, so when both lie
+        # below the envelope's minimum strain, sigma_b = S0 >= E0 eps_eq and D keeps its value
+        tension_shear = eN >= p[P_SLOPE0] * eT        # <=> omega >= omega_0 (eps_T >= 0)
+        e_max = 0.0
+        if tension_shear:
+            eNmax = max(eNmax_old, eN)
+            eTmax = max(eTmax_old, eT)
+            e_max = math.sqrt(eNmax * eNmax + alpha * eTmax * eTmax)
+        if eps_eq > 0.0 and max(eps_eq, e_max) > p[P_ELASTIC]:
             omega0 = p[P_OMEGA0]
             sqrt_alpha_eT = math.sqrt(alpha) * eT
             omega = math.atan2(eN, sqrt_alpha_eT)
             sin_w = eN / eps_eq
             cos2_w = (sqrt_alpha_eT / eps_eq) ** 2
-            compression = omega < omega0
+            compression = not tension_shear
             if compression:
                 S0 = _compression_cap_nb(sin_w, cos2_w, p[P_FC], alpha, p[P_BETA])
                 chi = eps_eq
             else:
-                eNmax = max(eNmax_old, eN)
-                eTmax = max(eTmax_old, eT)
-                e_max = math.sqrt(eNmax * eNmax + alpha * eTmax * eTmax)
                 S0 = 1.0 / _tension_shear_compliance_nb(sin_w, cos2_w, p[P_FT], p[P_SA], p[P_MU], alpha)
                 if omega >= 0.0:
                     chi = e_max
@@ -293,9 +302,12 @@ class DamageLaw(_FacetLaw):
     def kernel_params(self):
         """Parameter vector ``p`` of :func:`facet_stress` (layout in the module docstring)."""
         p = np.zeros(P_SIZE)
-        p[[P_KIND, P_E0, P_ALPHA, P_FT, P_SA, P_MU, P_FC, P_BETA, P_KC, P_NC, P_OMEGA0]] = (
-            KIND_DAMAGE, self.E0, self.alpha, self.ft, self.s_a, self.mu, self.fc, self.beta,
-            self.Kc, self.nc, self.omega0)
+        directions = np.linspace(-0.5 * np.pi, 0.5 * np.pi, 4001)
+        elastic_strain = (1.0 - 1e-6) * self.envelope(directions).min() / self.E0
+        p[[P_KIND, P_E0, P_ALPHA, P_FT, P_SA, P_MU, P_FC, P_BETA, P_KC, P_NC, P_OMEGA0, P_SLOPE0,
+           P_ELASTIC]] = (KIND_DAMAGE, self.E0, self.alpha, self.ft, self.s_a, self.mu, self.fc,
+                          self.beta, self.Kc, self.nc, self.omega0,
+                          math.sqrt(self.alpha) * math.tan(self.omega0), elastic_strain)
         return p
 
     def _sigma_0t(self, sin_w, cos2_w):

@@ -95,7 +95,10 @@ def principal_frames(mesh: Mesh, rho: float):
     return rho * mesh.cell_volume, moments, quaternion_from_matrix(V)
 
 
-@numba.njit(cache=True, fastmath=False)
+# Not cached: numba's cache is keyed on this file only, so a cached kernel would silently keep an
+# old copy of the law core (lattice_ref.material.facet_stress) after the law changes (measured:
+# a stale cache ran the previous law, 95 instead of 33 ns/facet). Compiling costs about 1 s a run.
+@numba.njit(cache=False, fastmath=False)
 def facet_forces(pos, quat, ref_pos, ref_conj, a, b, arm_a, arm_b, frame, area, length, K_t, n_t,
                  p, damage, eps_n_max, eps_t_max, eps, U, theta, F, T):
     """Forces F and moments T (n, 3) about the centroids acting on the bodies; updates the facet state
