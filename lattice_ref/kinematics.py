@@ -80,6 +80,16 @@ class FacetKinematics:
         return sp.csr_matrix((data, self._pattern.indices, self._pattern.indptr),
                              shape=self._pattern.shape)
 
+    def stiffness_full(self, C: np.ndarray) -> sp.csr_matrix:
+        """K = sum_k A_k L_k B_k^T C_k B_k for full per-facet 3x3 matrices ``C`` (m, 3, 3), e.g. the
+        consistent tangent d sigma_k / d eps_k; non-symmetric where C is. Same pattern as
+        ``stiffness``."""
+        c = self.weight[:, None, None] * C
+        values = np.einsum("kia,kij,kjb->kab", self.block, c, self.block, optimize=True).ravel()
+        data = np.bincount(self._slot, weights=values, minlength=self._pattern.nnz)
+        return sp.csr_matrix((data, self._pattern.indices, self._pattern.indptr),
+                             shape=self._pattern.shape)
+
     def elastic_diag(self, law) -> np.ndarray:
         """The undamaged facet diagonal diag(E0, alpha E0, alpha E0) for every facet (m, 3)."""
         return np.tile([law.E0, law.alpha * law.E0, law.alpha * law.E0], (self.mesh.n_facets, 1))

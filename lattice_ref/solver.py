@@ -13,7 +13,15 @@ Dynamic step (Newmark, paper Eqs. (5)-(7), no damping), unknown q = q_{n+1} at t
     Newton: (K_s + M/(beta dt^2))_ff dq = -R_f,   K_s the secant matrix at the trial damage
     v_{n+1} = v_n + dt ((1 - gamma) a_n + gamma a_{n+1})
 
-Quasi-static step: the same with the inertia dropped, R(q) = f_int(q), matrix (K_s)_ff.
+Quasi-static step: the same with the inertia dropped, R(q) = f_int(q), matrix (K_s)_ff. By default
+(``Tolerances.tangent``) quasi-static steps use full Newton on the consistent tangent instead:
+K_t = sum_k A L B_k^T C_k B_k, C_k = d sigma_k / d eps_k of the trial stress by forward
+differences (non-symmetric where damage grows; GMRES with a lagged SuperLU preconditioner), with
+a backtracking line search on ||R_f|| and, where the line search stalls (a fold of the static
+path at the imposed displacement: abrupt crack advance), pseudo-transient continuation (shift
+s diag(K_e), s -> 0 as ||R_f|| falls). Only the iteration path differs: a converged step satisfies
+the same R_f = 0 and tests; the secant iteration remains the fallback where the tangent Newton
+fails (a nearly separated specimen). The secant matrix alone crawls after the peak.
 Prescribed DOFs follow the load history exactly (q_p, v_p, a_p from ``LoadHistory``); each
 particle is entirely free or entirely prescribed, so M (block-diagonal) never couples them.
 The reaction is r_p = R(q)_p (inertia included). Damage is committed only after convergence:
@@ -71,6 +79,16 @@ class Tolerances:
     linear: float = 1e-12        # relative residual of the preconditioned CG solves
     stiffness_floor: float = 1e-6  # iteration matrix uses max(1 - D, floor) (damage-law.md 3)
     anderson: int = 5            # depth of the Anderson acceleration of the secant iteration (0: off)
+    tangent: str = "tangent"     # quasi-static steps: "secant" (secant iteration only), "tangent"
+                                 # (full Newton on the consistent tangent, the secant iteration as
+                                 # fallback), "auto" (secant first, the tangent Newton from the
+                                 # predictor after tangent_after secant iterations)
+    tangent_after: int = 10      # "auto": secant iterations before the switch to the tangent
+    line_search: int = 10        # tangent Newton: halvings of the step length at most
+
+    def __post_init__(self):
+        if self.tangent not in ("secant", "tangent", "auto"):
+            raise ValueError(f"tangent must be 'secant', 'tangent' or 'auto', got {self.tangent!r}")
 
 
 @dataclasses.dataclass(frozen=True)
@@ -161,6 +179,8 @@ class LinearSolver:
         self._lu, self._factored, self._uses = None, None, 0
         self._key = self._matrix = None
         self._jacobi_slots = None
+        self._tangent_lu = None
+        self.tangent_rtol, self.tangent_krylov = 1e-10, 20
         self.stats = {"factorizations": 0, "factor_s": 0.0, "solves": 0, "solve_s": 0.0,
                       "cg_iterations": 0, "assemblies": 0, "assembly_s": 0.0}
 
@@ -213,6 +233,64 @@ class LinearSolver:
         self.stats["solves"] += 1
         self.stats["solve_s"] += time.perf_counter() - start - (self.stats["assembly_s"] - assembly)
         return x, changed
+
+    def solve_tangent(self, A, b: np.ndarray) -> np.ndarray:
+        """Solve with the (possibly non-symmetric) tangent A: GMRES preconditioned with the last
+        tangent factorisation (the tangent changes only at the damaging facets), a fresh
+        factorisation when GMRES needs more than ``tangent_krylov`` iterations. The factorisation is
+        SuperLU in symmetric mode (the pattern is symmetric; minimum degree on A + A^T, diagonal
+        pivots), checked by its residual and redone with COLAMD and partial pivoting when
+        inaccurate. The factorisation of the modified Newton iteration is left alone."""
+        start = time.perf_counter()
+        x, ok = None, False
+        if self._tangent_lu is not None and self._tangent_lu[1] == A.shape:
+            count = [0]
+
+            def callback(_):
+                count[0] += 1
+            x, info = spla.gmres(A, b, tol=self.tangent_rtol, atol=0.0, restart=self.tangent_krylov,
+                                 maxiter=1, M=spla.LinearOperator(A.shape, self._tangent_lu[0].solve),
+                                 callback=callback, callback_type="pr_norm")
+            self.stats["gmres_iterations"] = self.stats.get("gmres_iterations", 0) + count[0]
+            ok = info == 0 and np.all(np.isfinite(x))
+        if not ok:
+            f_start = time.perf_counter()
+            A_csc = A.tocsc()
+            lu = spla.splu(A_csc, permc_spec="MMD_AT_PLUS_A", diag_pivot_thresh=0.0,
+                           options={"SymmetricMode": True})
+            x = lu.solve(b)
+            b_norm = np.linalg.norm(b)
+            if not (np.all(np.isfinite(x)) and np.linalg.norm(A @ x - b) <= 1e-8 * b_norm):
+                lu = spla.splu(A_csc, permc_spec="COLAMD")
+                x = lu.solve(b)
+                self.stats["pivoting_factorizations"] = self.stats.get("pivoting_factorizations", 0) + 1
+            self._tangent_lu = (lu, A.shape)
+            self.stats["factorizations"] += 1
+            self.stats["factor_s"] += time.perf_counter() - f_start
+        self.stats["solves"] += 1
+        self.stats["solve_s"] += time.perf_counter() - start
+        return x
+
+    def elastic_diagonal(self, problem: Problem) -> np.ndarray:
+        """Diagonal of the undamaged (K_e)_ff (the scale of the pseudo-transient shift), cached."""
+        if getattr(self, "_elastic_diagonal", None) is None:
+            K = problem.system.matrix(problem.kin.stiffness(problem.elastic_diag), 0.0)
+            self._elastic_diagonal = K.diagonal()
+        return self._elastic_diagonal
+
+    def tangent_matrix(self, problem: Problem, eps: np.ndarray, sigma: np.ndarray, facets,
+                       mass_coefficient: float, floor: float) -> sp.csr_matrix:
+        """(K_t + c M)_ff, K_t = sum_k A L B_k^T C_k B_k with the consistent tangent C_k (3x3,
+        non-symmetric where damage grows) of the trial stress at ``eps`` from the committed
+        ``facets``, by forward differences through ``law.stress``; ``floor`` D_e is added (the
+        iteration floor of the secant matrix)."""
+        start = time.perf_counter()
+        C = consistent_tangent(problem.law, problem.consts, eps, sigma, facets)
+        C[:, [0, 1, 2], [0, 1, 2]] += floor * problem.elastic_diag
+        A = problem.system.matrix(problem.kin.stiffness_full(C), mass_coefficient)
+        self.stats["assemblies"] += 1
+        self.stats["assembly_s"] += time.perf_counter() - start
+        return A
 
     def _factor(self, A):
         start = time.perf_counter()
@@ -273,6 +351,111 @@ class _Anderson:
         dG = dF + np.diff(np.array(self.x), axis=0).T
         gamma = np.linalg.lstsq(dF, c, rcond=None)[0]
         return c - dG @ gamma
+
+
+PTC_START, PTC_OFF = 1e-2, 1e-6   # tangent Newton: pseudo-transient shift, start and switch-off
+TANGENT_STEP = 1e-7   # forward-difference step of the tangent, relative to max(|eps_k|, f_t/E_0)
+
+
+def consistent_tangent(law, consts, eps: np.ndarray, sigma: np.ndarray, facets) -> np.ndarray:
+    """C_k = d sigma_k / d eps_k (m, 3, 3) of the trial stress from the committed ``facets`` at the
+    strains ``eps`` (stress ``sigma``), by forward differences: one vectorised ``law.stress`` per
+    strain column, step h_k = TANGENT_STEP max(|eps_k|, f_t/E_0). Equal to the secant (1 - D) D_e
+    where the damage does not grow."""
+    ft = getattr(law, "ft", None)
+    scale = ft / law.E0 if ft else 1e-4
+    h = TANGENT_STEP * np.maximum(np.linalg.norm(eps, axis=1), scale)
+    C = np.empty((len(eps), 3, 3))
+    for j in range(3):
+        perturbed = eps.copy()
+        perturbed[:, j] += h
+        C[:, :, j] = (law.stress(perturbed, facets, consts)[0] - sigma) / h[:, None]
+    return C
+
+
+def _secant_newton(problem, state, q, residual, c0, tol, linear, robust, max_iterations):
+    """Secant (modified) Newton iteration with Anderson acceleration from the predictor ``q``:
+    (q, eps, trial, R, iterations, converged)."""
+    free = problem.boundary.free
+    eps, trial, R, scale = residual(q)
+    energy_0, anderson = None, _Anderson(0 if robust else tol.anderson)
+    converged = False
+    for iteration in range(max_iterations + 1):
+        r_norm = np.linalg.norm(R[free])
+        if not np.isfinite(r_norm):
+            break
+        force_ok = r_norm <= tol.force * scale + tol.force_abs
+        if force_ok and (energy_0 is None or abs(dq @ R[free]) <= tol.energy * energy_0):
+            converged = True
+            break
+        if iteration == max_iterations:
+            break
+        correction, changed = linear.solve(
+            lambda: linear.matrix(problem, trial.damage, c0, tol.stiffness_floor), -R[free], robust)
+        if energy_0 is None:
+            energy_0 = abs(correction @ R[free])
+        dq = anderson.update(q[free], correction, restart=changed and linear.kind == "modified")
+        q[free] += dq
+        eps, trial, R, scale = residual(q)
+    return q, eps, trial, R, iteration, converged
+
+
+def _tangent_newton(problem, state, q, residual, c0, tol, linear, max_iterations):
+    """Full Newton on the consistent tangent (``LinearSolver.tangent_matrix``, direct solves) from
+    the predictor ``q``, with a backtracking line search on ||R_f|| (Armijo; the best trial length
+    when none decreases it: the softening tangent is indefinite and the law only piecewise
+    smooth). Same convergence test as the secant iteration: (q, eps, trial, R, iterations,
+    converged)."""
+    free = problem.boundary.free
+    law, consts = problem.law, problem.consts
+    eps, trial, R, scale = residual(q)
+    energy_0, dq, shift = None, None, 0.0
+    converged = False
+    for iteration in range(max_iterations + 1):
+        r_norm = np.linalg.norm(R[free])
+        if not np.isfinite(r_norm):
+            break
+        force_ok = r_norm <= tol.force * scale + tol.force_abs
+        if force_ok and (energy_0 is None or abs(dq @ R[free]) <= tol.energy * energy_0):
+            converged = True
+            break
+        if iteration == max_iterations:
+            break
+        sigma = law.stress(eps, state.facets, consts)[0]
+        A = linear.tangent_matrix(problem, eps, sigma, state.facets, c0, tol.stiffness_floor)
+        if shift > 0:
+            A = A + sp.diags(shift * linear.elastic_diagonal(problem))
+        direction = linear.solve_tangent(A, -R[free])
+        if not np.all(np.isfinite(direction)):
+            break
+        if energy_0 is None:
+            energy_0 = abs(direction @ R[free])
+        base = q[free].copy()
+        best = None
+        length, armijo = 1.0, False
+        for _ in range(tol.line_search + 1):
+            q[free] = base + length * direction
+            trial_values = residual(q)
+            norm = np.linalg.norm(trial_values[2][free])
+            if best is None or norm < best[0]:
+                best = (norm, length, trial_values)
+            if norm <= (1.0 - 1e-4 * length) * r_norm:
+                armijo = True
+                break
+            length *= 0.5
+        norm, length, (eps, trial, R, scale) = best
+        dq = length * direction
+        q[free] = base + dq
+        # pseudo-transient continuation: a stalled line search (a fold of the static path at this
+        # load-point displacement, e.g. an abrupt crack advance) switches on the shift s diag(K_e);
+        # switched evolution relaxation s <- s ||R_new|| / ||R_old|| returns to Newton
+        if shift > 0:
+            shift *= min(max(norm / r_norm, 0.1), 10.0) if armijo else 10.0
+            if shift < PTC_OFF:
+                shift = 0.0
+        elif not armijo or length < 0.1:
+            shift = PTC_START
+    return q, eps, trial, R, iteration, converged
 
 
 def make_problem(mesh: Mesh, law, history: LoadHistory, newmark: Newmark | None = Newmark(),
@@ -346,27 +529,27 @@ def step(problem: Problem, state: State, dt: float, tol: Tolerances, linear: Lin
             a[free] = c0 * (q[free] - state.q[free]) - c1 * state.v[free] - c2 * state.a[free]
         return _forces(problem, q, a if problem.dynamic else None, state.facets)
 
-    eps, trial, R, scale = residual(q)
-    energy_0, anderson = None, _Anderson(0 if robust else tol.anderson)
-    max_iterations = tol.max_iterations * (tol.robust_factor if robust else 1)
-    converged = False
-    for iteration in range(max_iterations + 1):
-        r_norm = np.linalg.norm(R[free])
-        if not np.isfinite(r_norm):
-            break
-        force_ok = r_norm <= tol.force * scale + tol.force_abs
-        if force_ok and (energy_0 is None or abs(dq @ R[free]) <= tol.energy * energy_0):
-            converged = True
-            break
-        if iteration == max_iterations:
-            break
-        correction, changed = linear.solve(
-            lambda: linear.matrix(problem, trial.damage, c0, tol.stiffness_floor), -R[free], robust)
-        if energy_0 is None:
-            energy_0 = abs(correction @ R[free])
-        dq = anderson.update(q[free], correction, restart=changed and linear.kind == "modified")
-        q[free] += dq
-        eps, trial, R, scale = residual(q)
+    use_tangent = tol.tangent != "secant" and not problem.dynamic
+    if use_tangent and (tol.tangent == "tangent" or robust):
+        q_start = q.copy()
+        q, eps, trial, R, iteration, converged = _tangent_newton(
+            problem, state, q, residual, c0, tol, linear, tol.max_iterations)
+        if not converged:   # e.g. a nearly separated specimen: the secant iteration as fallback
+            q, eps, trial, R, more, converged = _secant_newton(
+                problem, state, q_start, residual, c0, tol, linear, robust,
+                tol.max_iterations * (tol.robust_factor if robust else 1))
+            iteration += more
+    else:
+        q_start = q.copy()
+        max_iterations = tol.max_iterations * (tol.robust_factor if robust else 1)
+        if use_tangent:
+            max_iterations = min(max_iterations, tol.tangent_after)
+        q, eps, trial, R, iteration, converged = _secant_newton(
+            problem, state, q, residual, c0, tol, linear, robust, max_iterations)
+        if not converged and use_tangent:
+            q, eps, trial, R, more, converged = _tangent_newton(
+                problem, state, q_start, residual, c0, tol, linear, tol.max_iterations)
+            iteration += more
     if not converged:
         return None, iteration
 

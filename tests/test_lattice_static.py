@@ -59,3 +59,48 @@ def test_static_tension_dissipates_about_gt_times_the_crack_area(tension):
     assert np.all(r["kinetic_J"] == 0)
     assert 1.0 <= ratio <= 3.0
     assert result.energy_balance_relative() < 0.01
+
+
+def test_static_tangent_newton_follows_the_secant_solution(tension):
+    """The consistent-tangent Newton iteration (the quasi-static default) and the secant iteration
+    solve the same equations: on the prism, where both converge, the same steps and the same
+    force-displacement curve to 1e-6 of the peak force, in fewer Newton iterations."""
+    mesh, law, result = tension
+    problem = solver.make_problem(mesh, law, LoadHistory(2.5e-4), None)
+    dt = solver.default_time_step(problem, L_MIN, law.ft)
+    secant = solver.run(problem, solver.init_state(problem),
+                        solver.Controls(dt=dt, u_end=1e-3, drop_fraction=0.05),
+                        solver.Tolerances(tangent="secant"))
+    f_t, f_s = result.response["force_N"], secant.response["force_N"]
+    print(f"\nstatic tension: tangent {result.iterations.sum()} Newton iterations, secant "
+          f"{secant.iterations.sum()}, {len(result.iterations)} / {len(secant.iterations)} steps, max "
+          f"force difference {np.max(np.abs(f_t - f_s)) / f_s.max() if len(f_t) == len(f_s) else np.nan:.2e}"
+          " of the peak")
+    assert secant.complete and len(secant.dt) == len(result.dt)
+    np.testing.assert_array_equal(secant.dt, result.dt)
+    assert np.max(np.abs(f_t - f_s)) <= 1e-6 * f_s.max()
+    assert result.iterations.sum() < secant.iterations.sum()
+
+
+def test_static_lspecimen_reaches_half_the_peak_post_peak():
+    """Quasi-static L-specimen, l_min = 30 mm: the tangent Newton passes the post-peak crack
+    advances (where the secant iteration stalls) down to 50 % of the peak force."""
+    from lattice_ref.params import make_law
+    from lattice_ref.stopping import STOP_WINDOW_FRACTION
+    mesh = build_mesh(make_specimen("lspecimen"), 0.03, 1)
+    law = make_law(dict(MATERIAL_DEFAULTS))
+    problem = solver.make_problem(mesh, law, LoadHistory(2.5e-4), None)
+    dt = solver.default_time_step(problem, 0.03, law.ft)
+    result = solver.run(problem, solver.init_state(problem),
+                        solver.Controls(dt=dt, u_end=2e-3, drop_fraction=0.5,
+                                        drop_window=STOP_WINDOW_FRACTION * 2e-3))
+    r = result.response
+    k = int(np.argmax(r["force_N"]))
+    print(f"\nstatic L-specimen ({mesh.n_particles} particles): peak {r['force_N'][k] / 1e3:.3f} kN at "
+          f"{1e3 * r['displacement_m'][k]:.3f} mm, end {1e3 * result.state.u:.3f} mm at "
+          f"{result.state.force / r['force_N'][k]:.2f} x peak, {len(result.iterations)} steps, "
+          f"{result.iterations.mean():.2f} Newton iterations per step, {result.rejected} rejected, "
+          f"{result.wall_s:.1f} s")
+    assert result.complete and result.stop_reason.startswith("load force below 0.5")
+    assert result.state.u > r["displacement_m"][k]
+    assert result.energy_balance_relative() < 0.01
