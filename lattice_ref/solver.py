@@ -21,7 +21,9 @@ a backtracking line search on ||R_f|| and, where the line search stalls (a fold 
 path at the imposed displacement: abrupt crack advance), pseudo-transient continuation (shift
 s diag(K_e), s -> 0 as ||R_f|| falls). Only the iteration path differs: a converged step satisfies
 the same R_f = 0 and tests; the secant iteration remains the fallback where the tangent Newton
-fails (a nearly separated specimen). The secant matrix alone crawls after the peak.
+fails (a nearly separated specimen). The secant matrix alone crawls after the peak. Where a
+quasi-static step fails even when cut small (a fold of the static path: the specimen snaps), ``run``
+takes dynamic steps (physical mass, dissipative Newmark) until a static step converges again easily.
 Prescribed DOFs follow the load history exactly (q_p, v_p, a_p from ``LoadHistory``); each
 particle is entirely free or entirely prescribed, so M (block-diagonal) never couples them.
 The reaction is r_p = R(q)_p (inertia included). Damage is committed only after convergence:
@@ -52,6 +54,13 @@ from .stopping import PostPeakStop
 WAVE_FRACTION = 0.5            # dynamic dt <= WAVE_FRACTION l_min / c_p, c_p = sqrt(E0 / rho)
 STEPS_TO_ELASTIC_LIMIT_DYNAMIC = 10   # dynamic dt <= (u_el / rate) / this
 STEPS_TO_ELASTIC_LIMIT_STATIC = 20    # static du = u_el / this
+# Dynamic fallback of quasi-static runs (``run``): at a fold of the displacement-controlled static
+# path there is no nearby static equilibrium (the specimen snaps), so a quasi-static step that fails
+# below Controls.dynamic_below x the nominal step is taken as implicit dynamic steps with the
+# physical mass. gamma > 1/2 with beta = (gamma + 1/2)^2 / 4 is the dissipative Newmark member of
+# maximal high-frequency dissipation for that gamma (second-order accuracy is lost, O(gamma - 1/2)):
+# it damps the high frequencies released by the snap, so the motion settles onto the static path.
+FALLBACK_NEWMARK_GAMMA = 0.6
 STATIC_RATE_THRESHOLD = 0.01   # m/s: slower rates run quasi-statically by default (as the YADE
                                # engine's QUASI_STATIC_RATE; 0.25 mm/s would take ~1e5 steps/mm)
 
@@ -67,6 +76,16 @@ class Newmark:
                 and 2.0 * self.beta >= self.gamma >= 0.5):
             raise ValueError(f"Newmark parameters need 2 beta >= gamma >= 1/2 (unconditional "
                              f"stability); got beta = {self.beta:g}, gamma = {self.gamma:g}")
+
+
+FALLBACK_NEWMARK = Newmark(beta=(FALLBACK_NEWMARK_GAMMA + 0.5) ** 2 / 4.0, gamma=FALLBACK_NEWMARK_GAMMA)
+
+
+def dynamic_twin(problem: Problem, newmark: Newmark = FALLBACK_NEWMARK) -> Problem:
+    """The same problem (mesh, law, boundary, load history) with the physical mass and ``newmark``."""
+    mass = mass_matrix(problem.mesh, problem.law.rho)
+    return dataclasses.replace(problem, newmark=newmark, mass=mass,
+                               system=_FreeSystem(problem.kin, mass, problem.boundary.free))
 
 
 @dataclasses.dataclass(frozen=True)
@@ -587,6 +606,10 @@ class Controls:
     easy_iterations: int = 10
     max_steps: int | None = None
     n_snapshots: int = 4              # damage snapshots at t_stop k/n (k = 1..n-1), plus peak, end
+    dynamic_below: float | None = 1.0 / 16   # quasi-static: a step failing when cut below this x dt
+                                      # is taken dynamically (FALLBACK_NEWMARK); None: never
+    dynamic_static_every: int = 5     # dynamic fallback: try a static step every this many steps
+    dynamic_dt_min: float = 1e-9      # dynamic fallback: give up below this step [s]
 
     def __post_init__(self):
         if not (math.isfinite(self.dt) and self.dt > 0):
@@ -617,12 +640,21 @@ class RunResult:
     snapshot_time: np.ndarray
     snapshot_damage: np.ndarray
     wall_s: float
+    dynamic_steps: int = 0            # quasi-static runs: steps taken by the dynamic fallback
+    dynamic_episodes: int = 0         # ... in this many episodes (a static step converging ends one)
+    kinetic_dropped: float = 0.0      # J: kinetic energy dropped on returning to static steps
+    newmark_dissipated: float = 0.0   # J: numerical (Newmark) dissipation during the dynamic steps
+    numerical_J: np.ndarray | None = None  # per response row: cumulative numerical dissipation
+                                      # (kinetic dropped - kinetic injected at the switch to dynamics
+                                      # + Newmark dissipation), part of the energy balance
 
     def energy_balance(self) -> np.ndarray:
-        """W_ext - (T - T_0 + E + D), per recorded step [J]."""
+        """W_ext - (T - T_0 + E + D + N), per recorded step [J]; N (``numerical_J``, 0 without
+        dynamic fallback) the numerical dissipation of the dynamic fallback."""
         r = self.response
+        numerical = 0.0 if self.numerical_J is None else self.numerical_J
         return r["external_work_J"] - (r["kinetic_J"] - r["kinetic_J"][0] + r["elastic_J"]
-                                       + r["dissipated_J"])
+                                       + r["dissipated_J"] + numerical)
 
     def energy_balance_relative(self) -> float:
         """max |balance| / max(W_ext + T_0), 0 when no work has been done."""
@@ -640,6 +672,20 @@ def run(problem: Problem, state: State, controls: Controls, tol: Tolerances = To
     at most ``easy_iterations``; below ``dt_min_fraction * dt`` the run stops with
     ``complete=False``. ``observer(state, info)`` is called after every accepted step (progress).
     The post-peak stop is the rule both engines share (lattice_ref.stopping.PostPeakStop).
+
+    Dynamic fallback (quasi-static problems, ``controls.dynamic_below`` not None): a static step
+    that fails once cut below ``dynamic_below * dt`` meets a fold of the static path (the specimen
+    snaps). The run then continues with implicit dynamic steps of ``dynamic_twin(problem)`` (physical
+    mass, dissipative FALLBACK_NEWMARK) from the static state at rest (free v = a = 0, the load points
+    at the load rate), starting at dt = WAVE_FRACTION median(L) / c_p and growing by ``grow`` after
+    easy steps up to the step that failed statically (at least ``dynamic_below * dt``). Every
+    ``dynamic_static_every`` dynamic steps one static step is tried from the current state at rest;
+    when it converges within ``easy_iterations`` it is accepted and static stepping resumes, the
+    kinetic energy being dropped. Dropped kinetic energy (less the load points' kinetic energy
+    injected at the switch) and the Newmark dissipation of the dynamic steps are recorded
+    (``kinetic_dropped``, ``newmark_dissipated``, per row ``numerical_J``, part of
+    ``energy_balance``) and summarised in ``stop_reason``; ``dynamic_steps`` counts the dynamic steps.
+    Damage is committed only by converged (static or dynamic) steps.
     Ctrl-C stops the run and returns what was computed (incomplete)."""
     start = time.perf_counter()
     linear = linear or LinearSolver("cg" if problem.dynamic else "modified", rtol=tol.linear)
@@ -655,6 +701,31 @@ def run(problem: Problem, state: State, controls: Controls, tol: Tolerances = To
     stop_reason, complete = None, False
     stopper = (PostPeakStop(controls.drop_fraction, controls.drop_window)
                if controls.drop_fraction is not None else None)
+    # dynamic fallback (quasi-static runs): see FALLBACK_NEWMARK
+    fallback = (not problem.dynamic and controls.dynamic_below is not None)
+    dyn_problem = dyn_linear = None
+    dynamic, dyn_dt, dyn_dt_max, since_static, dt_static = False, 0.0, 0.0, 0, 0.0
+    dynamic_steps, episodes, dropped, newmark_loss, numerical = 0, 0, 0.0, 0.0, 0.0
+    numerical_rows = [0.0]
+
+    def accept(new, its, dt_try, is_dynamic):
+        nonlocal state, peak, stop_reason, complete
+        state = new
+        rows.append(state)
+        numerical_rows.append(numerical)
+        iterations.append(its)
+        steps_dt.append(dt_try)
+        while snap_times and state.t >= snap_times[0]:
+            snap_times.pop(0)
+            snapshots.append((state.t, state.facets.damage.copy()))
+        if state.force > peak[0]:
+            peak = (state.force, state.facets.damage.copy(), state.t, state.u)
+        if stopper is not None and stopper.update(state.u, state.force):
+            stop_reason, complete = stopper.reason, True
+        if observer is not None:
+            observer(state, {"step": len(iterations), "iterations": its, "dt": dt_try,
+                             "t_stop": t_stop, "peak_force": peak[0], "dynamic": is_dynamic})
+
     try:
         while stop_reason is None:
             if state.t >= t_stop * (1 - 1e-12):
@@ -664,35 +735,80 @@ def run(problem: Problem, state: State, controls: Controls, tol: Tolerances = To
             if controls.max_steps is not None and len(iterations) >= controls.max_steps:
                 stop_reason = "max steps"
                 break
+            if dynamic:
+                dt_try = min(dyn_dt, t_stop - state.t)
+                new, its = step(dyn_problem, state, dt_try, tol, dyn_linear)
+                if new is None:
+                    rejected += 1
+                    dyn_dt = dt_try * controls.cut
+                    if dyn_dt < controls.dynamic_dt_min:
+                        stop_reason = (f"no convergence of the dynamic fallback at t = {state.t:.6g} s "
+                                       f"with dt = {dt_try:.3g} s")
+                    continue
+                dynamic_steps += 1
+                loss = ((new.external_work - state.external_work) - (new.kinetic - state.kinetic)
+                        - (new.elastic - state.elastic) - (new.dissipated - state.dissipated))
+                newmark_loss += loss
+                numerical += loss
+                if its <= controls.easy_iterations and dt_try == dyn_dt:
+                    dyn_dt = min(dyn_dt * controls.grow, dyn_dt_max)
+                accept(new, its, dt_try, True)
+                since_static += 1
+                if stop_reason is not None or since_static < controls.dynamic_static_every:
+                    continue
+                since_static = 0
+                # back to statics when a static step converges easily from here (at rest)
+                v = np.zeros_like(state.v)
+                v[problem.boundary.prescribed] = state.v[problem.boundary.prescribed]
+                rest = dataclasses.replace(state, v=v, a=np.zeros_like(state.a), kinetic=0.0)
+                dt_try = min(dt_static, t_stop - state.t)
+                new, its = step(problem, rest, dt_try, tol, linear)
+                if new is not None and its <= controls.easy_iterations:
+                    dropped += state.kinetic
+                    numerical += state.kinetic
+                    dynamic, dt = False, dt_static
+                    accept(new, its, dt_try, False)
+                continue
+
             dt_try = min(dt, t_stop - state.t)
             robust = dt <= robust_below
             new, its = step(problem, state, dt_try, tol, linear, robust=robust)
             if new is None:
                 rejected += 1
                 dt = dt_try * controls.cut
+                if fallback and dt < controls.dynamic_below * controls.dt:
+                    # a fold of the static path: continue dynamically from the static state at rest
+                    if dyn_problem is None:
+                        dyn_problem = dynamic_twin(problem)
+                        dyn_linear = LinearSolver("cg", rtol=tol.linear)
+                    b = problem.boundary
+                    v = np.zeros_like(state.v)
+                    v[b.prescribed] = b.prescribed_values(float(problem.history.velocity(state.t)))
+                    a = np.zeros_like(state.a)
+                    a[b.prescribed] = b.prescribed_values(float(problem.history.acceleration(state.t)))
+                    kinetic = energy.kinetic(dyn_problem.mass, v)
+                    numerical -= kinetic        # the load points' kinetic energy is injected
+                    state = dataclasses.replace(state, v=v, a=a, kinetic=kinetic)
+                    dynamic, episodes, since_static = True, episodes + 1, 0
+                    dt_static = max(dt_try, controls.dynamic_below * controls.dt)
+                    dyn_dt_max = dt_static
+                    dyn_dt = min(dt_static, WAVE_FRACTION * float(np.median(problem.mesh.facet_length))
+                                 / p_wave_speed(problem.law))
+                    continue
                 if dt < controls.dt_min_fraction * controls.dt:
                     stop_reason = (f"no convergence at t = {state.t:.6g} s with dt = {dt_try:.3g} s "
                                    f"(minimum {controls.dt_min_fraction * controls.dt:.3g} s)")
                 continue
-            state = new
-            rows.append(state)
-            iterations.append(its)
-            steps_dt.append(dt_try)
             easy = controls.easy_iterations * (tol.robust_factor if robust else 1)
             if its <= easy and dt_try == dt:
                 dt = min(dt * controls.grow, controls.dt)
-            while snap_times and state.t >= snap_times[0]:
-                snap_times.pop(0)
-                snapshots.append((state.t, state.facets.damage.copy()))
-            if state.force > peak[0]:
-                peak = (state.force, state.facets.damage.copy(), state.t, state.u)
-            if stopper is not None and stopper.update(state.u, state.force):
-                stop_reason, complete = stopper.reason, True
-            if observer is not None:
-                observer(state, {"step": len(iterations), "iterations": its, "dt": dt_try,
-                                 "t_stop": t_stop, "peak_force": peak[0]})
+            accept(new, its, dt_try, False)
     except KeyboardInterrupt:
         stop_reason, complete = "interrupted", False
+    if dynamic_steps:
+        stop_reason = (f"{stop_reason}; dynamic fallback: {dynamic_steps} dynamic steps in {episodes} "
+                       f"episode(s){' (ended dynamic)' if dynamic else ''}, kinetic energy dropped "
+                       f"{dropped:.4g} J, Newmark dissipation {newmark_loss:.4g} J")
     if peak[2] > 0:
         snapshots.append((peak[2], peak[1]))
     snapshots.append((state.t, state.facets.damage.copy()))
@@ -702,7 +818,9 @@ def run(problem: Problem, state: State, controls: Controls, tol: Tolerances = To
                      dt=np.array(steps_dt), rejected=rejected, stop_reason=stop_reason,
                      complete=complete, snapshot_time=np.array([s[0] for s in snapshots]),
                      snapshot_damage=np.array([s[1] for s in snapshots]),
-                     wall_s=time.perf_counter() - start)
+                     wall_s=time.perf_counter() - start, dynamic_steps=dynamic_steps,
+                     dynamic_episodes=episodes, kinetic_dropped=dropped,
+                     newmark_dissipated=newmark_loss, numerical_J=np.array(numerical_rows))
 
 
 # --- time-step rules ---------------------------------------------------------------------------------

@@ -104,3 +104,36 @@ def test_static_lspecimen_reaches_half_the_peak_post_peak():
     assert result.complete and result.stop_reason.startswith("load force below 0.5")
     assert result.state.u > r["displacement_m"][k]
     assert result.energy_balance_relative() < 0.01
+
+
+def test_static_dynamic_fallback_completes_and_accounts_for_the_kinetic_energy(tension):
+    """Quasi-static run whose steps are made to fail (6 Newton iterations at most) with the dynamic
+    fallback forced at the first failure (dynamic_below = 1): the failing steps are taken as dissipative
+    Newmark steps with the physical mass from the static state at rest, static steps resume, and the
+    run still reaches the post-peak stop. Kinetic energy appears only in dynamic steps; what is dropped
+    on the return to statics and the Newmark dissipation are recorded, and with them the energy
+    balance closes; the crack dissipates about G_t A as in the static run. The default run (fixture)
+    never needs the fallback."""
+    mesh, law, result = tension
+    assert result.dynamic_steps == 0 and result.kinetic_dropped == 0.0
+    problem = solver.make_problem(mesh, law, LoadHistory(2.5e-4), None)
+    dt = solver.default_time_step(problem, L_MIN, law.ft)
+    forced = solver.run(problem, solver.init_state(problem),
+                        solver.Controls(dt=dt, u_end=1e-3, drop_fraction=0.05, dynamic_below=1.0,
+                                        dynamic_static_every=2),
+                        solver.Tolerances(max_iterations=6))
+    r = forced.response
+    ratio = forced.state.dissipated / (law.Gt * SIZE[0] * SIZE[2])
+    print(f"\nstatic tension, forced dynamic fallback: {forced.dynamic_steps} dynamic steps in "
+          f"{forced.dynamic_episodes} episodes of {len(forced.iterations)}, kinetic energy dropped "
+          f"{forced.kinetic_dropped:.3g} J, Newmark dissipation {forced.newmark_dissipated:.3g} J, "
+          f"max kinetic {r['kinetic_J'].max():.3g} J, D_diss / (G_t A) = {ratio:.3f}, energy balance "
+          f"{forced.energy_balance_relative():.2%}, {forced.wall_s:.1f} s")
+    assert forced.complete and forced.stop_reason.startswith("load force below")
+    assert "dynamic fallback" in forced.stop_reason
+    assert forced.dynamic_steps > 0 and forced.dynamic_episodes > 0
+    assert forced.kinetic_dropped >= 0.0 and forced.newmark_dissipated >= -1e-12
+    assert np.any(r["kinetic_J"] > 0)
+    assert len(forced.numerical_J) == len(r["force_N"])
+    assert forced.energy_balance_relative() < 0.01
+    assert 1.0 <= ratio <= 3.0
