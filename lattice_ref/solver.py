@@ -84,7 +84,7 @@ FALLBACK_NEWMARK = Newmark(beta=(FALLBACK_NEWMARK_GAMMA + 0.5) ** 2 / 4.0, gamma
 def dynamic_twin(problem: Problem, newmark: Newmark = FALLBACK_NEWMARK) -> Problem:
     """The same problem (mesh, law, boundary, load history) with the physical mass and ``newmark``."""
     mass = mass_matrix(problem.mesh, problem.law.rho)
-    return dataclasses.replace(problem, newmark=newmark, mass=mass,
+    return dataclasses.replace(problem, newmark=newmark, mass=mass, fallback=True,
                                system=_FreeSystem(problem.kin, mass, problem.boundary.free))
 
 
@@ -122,6 +122,8 @@ class Problem:
     mass: sp.csr_matrix | None   # (6n, 6n), None when quasi-static
     elastic_diag: np.ndarray     # (m, 3) diag(E0, alpha E0, alpha E0)
     system: "_FreeSystem"
+    fallback: bool = False       # the dynamic twin of a quasi-static problem (``dynamic_twin``):
+                                 # its steps use the quasi-static iteration (tangent Newton)
 
     @property
     def dynamic(self) -> bool:
@@ -548,7 +550,7 @@ def step(problem: Problem, state: State, dt: float, tol: Tolerances, linear: Lin
             a[free] = c0 * (q[free] - state.q[free]) - c1 * state.v[free] - c2 * state.a[free]
         return _forces(problem, q, a if problem.dynamic else None, state.facets)
 
-    use_tangent = tol.tangent != "secant" and not problem.dynamic
+    use_tangent = tol.tangent != "secant" and (not problem.dynamic or problem.fallback)
     if use_tangent and (tol.tangent == "tangent" or robust):
         q_start = q.copy()
         q, eps, trial, R, iteration, converged = _tangent_newton(
@@ -780,7 +782,7 @@ def run(problem: Problem, state: State, controls: Controls, tol: Tolerances = To
                     # a fold of the static path: continue dynamically from the static state at rest
                     if dyn_problem is None:
                         dyn_problem = dynamic_twin(problem)
-                        dyn_linear = LinearSolver("cg", rtol=tol.linear)
+                        dyn_linear = LinearSolver("modified", rtol=tol.linear)
                     b = problem.boundary
                     v = np.zeros_like(state.v)
                     v[b.prescribed] = b.prescribed_values(float(problem.history.velocity(state.t)))
