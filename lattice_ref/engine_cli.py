@@ -211,6 +211,9 @@ def main(argv: list[str] | None = None) -> int:
         "newton_iterations": int(result.iterations.sum()),
         "stop_reason": result.stop_reason, "complete": bool(result.complete),
         "energy_balance_max_rel": result.energy_balance_relative(),
+        "dynamic_fallback": {"steps": result.dynamic_steps, "episodes": result.dynamic_episodes,
+                             "kinetic_dropped_J": result.kinetic_dropped,
+                             "newmark_dissipated_J": result.newmark_dissipated},
         "linear_solver": {"kind": linear.kind, **linear.stats},
         "solve_s": result.wall_s, "wall_s": time.perf_counter() - started,
     }

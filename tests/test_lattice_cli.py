@@ -39,6 +39,8 @@ def test_slow_rate_runs_quasi_statically(tmp_path):
     assert code == 0
     run = json.loads((out / "run.json").read_text())
     assert run["mode"] == "quasi-static" and run["newmark"] is None
+    assert run["dynamic_fallback"] == {"steps": 0, "episodes": 0, "kinetic_dropped_J": 0.0,
+                                       "newmark_dissipated_J": 0.0}
     assert run["time_at_peak_s"] == pytest.approx(run["disp_at_peak_m"] / 2.5e-4)
 
 
