@@ -399,15 +399,11 @@ def _secant_newton(problem, state, q, residual, c0, tol, linear, robust, max_ite
     (q, eps, trial, R, iterations, converged)."""
     free = problem.boundary.free
     eps, trial, R, scale = residual(q)
-    energy_0, anderson = None, _Anderson(0 if robust else tol.anderson)
+    energy_0, dq, anderson = None, None, _Anderson(0 if robust else tol.anderson)
     converged = False
     for iteration in range(max_iterations + 1):
-        r_norm = np.linalg.norm(R[free])
-        if not np.isfinite(r_norm):
-            break
-        force_ok = r_norm <= tol.force * scale + tol.force_abs
-        if force_ok and (energy_0 is None or abs(dq @ R[free]) <= tol.energy * energy_0):
-            converged = True
+        r_norm, converged = _residual_check(R[free], scale, dq, energy_0, tol)
+        if converged or not np.isfinite(r_norm):
             break
         if iteration == max_iterations:
             break
@@ -419,6 +415,15 @@ def _secant_newton(problem, state, q, residual, c0, tol, linear, robust, max_ite
         q[free] += dq
         eps, trial, R, scale = residual(q)
     return q, eps, trial, R, iteration, converged
+
+
+def _residual_check(R_free, scale, dq, energy_0, tol):
+    """(||R_f||, converged): the force residual within tol.force * scale + tol.force_abs and,
+    after the first correction, the energy norm |dq . R_f| within tol.energy * energy_0."""
+    r_norm = np.linalg.norm(R_free)
+    converged = bool(np.isfinite(r_norm) and r_norm <= tol.force * scale + tol.force_abs
+                     and (energy_0 is None or abs(dq @ R_free) <= tol.energy * energy_0))
+    return r_norm, converged
 
 
 def _tangent_newton(problem, state, q, residual, c0, tol, linear, max_iterations):
@@ -433,12 +438,8 @@ def _tangent_newton(problem, state, q, residual, c0, tol, linear, max_iterations
     energy_0, dq, shift = None, None, 0.0
     converged = False
     for iteration in range(max_iterations + 1):
-        r_norm = np.linalg.norm(R[free])
-        if not np.isfinite(r_norm):
-            break
-        force_ok = r_norm <= tol.force * scale + tol.force_abs
-        if force_ok and (energy_0 is None or abs(dq @ R[free]) <= tol.energy * energy_0):
-            converged = True
+        r_norm, converged = _residual_check(R[free], scale, dq, energy_0, tol)
+        if converged or not np.isfinite(r_norm):
             break
         if iteration == max_iterations:
             break
