@@ -9,6 +9,9 @@ cross-checks). Groups:
   nuclei, damage-law.md 5); load = particles with a boundary face of positive area on the underside
   of the arm (y = depth - cutout_depth) inside the strip |x - (width - load_offset)| <= load_width/2
   (across the full thickness), driven along ``load_direction`` * y.
+- ``lpanel`` (Winkler's L-shaped panel): the L of ``lspecimen`` (same parameters and load strip,
+  thickness 0.1 m by default) with the bottom edge fixed instead of a clamped depth: support =
+  particles with a boundary face of positive area on the bottom plane y = 0 (the prism's rule).
 - ``prism`` (box): support = particles with a boundary face on y = 0, load = those with one on
   y = size_y, driven along ``direction`` * y (+1 tension, -1 compression).
 """
@@ -94,29 +97,16 @@ def _in_range(name: str, value: float, lo: float, hi: float, specimen: str, clos
                          f"{hi:g}{brackets[1]}, got {value:g}")
 
 
-@dataclasses.dataclass(frozen=True)
-class LSpecimen(Specimen):
-    """Upside-down L: arm [0, W] x [D - D1, D], leg [0, W - W1] x [0, D - D1], thickness t."""
-    width: float = _param(0.5, "W, overall width (x)")
-    depth: float = _param(0.5, "D, overall depth (y)")
-    cutout_width: float = _param(0.25, "W1, width of the cut-out at the lower right")
-    cutout_depth: float = _param(0.25, "D1, depth of the cut-out")
-    thickness: float = _param(0.05, "t, thickness (z)")
-    support_depth: float = _param(0.1, "particles with nucleus y < support_depth are clamped",
-                                  "in (0, depth - cutout_depth]")
-    load_offset: float = _param(0.03, "load strip centre, measured from the right edge",
-                                "in [load_width/2, cutout_width - load_width/2]")
-    load_width: float = _param(0.02, "width of the load strip on the underside of the arm",
-                               "in (0, cutout_width]")
-    load_direction: float = _param(1.0, "sign of the driven y displacement", "+1 or -1")
-    scale: float = _param(1.0, "multiplies all lengths")
-    name: ClassVar[str] = "lspecimen"
+class _LShape:
+    """Geometry shared by the L-shaped specimens (fields width, depth, cutout_width, cutout_depth,
+    thickness, load_offset, load_width, load_direction, scale): the domain, the load strip on the
+    underside of the arm and the checks of these parameters."""
 
-    def _check(self) -> None:
+    def _check_l(self) -> None:
         _in_range("cutout_width", self.cutout_width, 0, self.width, self.name, (False, False))
         _in_range("cutout_depth", self.cutout_depth, 0, self.depth, self.name, (False, False))
-        _in_range("support_depth", self.support_depth, 0, self.depth - self.cutout_depth,
-                  self.name)
+
+    def _check_load(self) -> None:
         _in_range("load_width", self.load_width, 0, self.cutout_width, self.name)
         _in_range("load_offset", self.load_offset, self.load_width / 2,
                   self.cutout_width - self.load_width / 2, self.name, (True, True))
@@ -139,14 +129,70 @@ class LSpecimen(Specimen):
         name = min(dims, key=dims.get)
         return self.scale * dims[name], name
 
-    def groups(self, tess: Tessellation, l_min: float) -> tuple[np.ndarray, np.ndarray]:
+    def load_group(self, tess: Tessellation, l_min: float) -> np.ndarray:
+        """Particles with a boundary face of positive area on the underside of the arm inside
+        the load strip (across the full thickness)."""
         s = self.scale
-        support = np.flatnonzero(tess.nucleus[:, 1] < s * self.support_depth)
         centre = s * (self.width - self.load_offset)
         half = s * self.load_width / 2
-        load = tess.touching(1, s * (self.depth - self.cutout_depth),
+        return tess.touching(1, s * (self.depth - self.cutout_depth),
                              band=(0, centre - half, centre + half), min_area=CLIP_TOL * l_min ** 2)
-        return support, load
+
+
+@dataclasses.dataclass(frozen=True)
+class LSpecimen(_LShape, Specimen):
+    """Upside-down L: arm [0, W] x [D - D1, D], leg [0, W - W1] x [0, D - D1], thickness t."""
+    width: float = _param(0.5, "W, overall width (x)")
+    depth: float = _param(0.5, "D, overall depth (y)")
+    cutout_width: float = _param(0.25, "W1, width of the cut-out at the lower right")
+    cutout_depth: float = _param(0.25, "D1, depth of the cut-out")
+    thickness: float = _param(0.05, "t, thickness (z)")
+    support_depth: float = _param(0.1, "particles with nucleus y < support_depth are clamped",
+                                  "in (0, depth - cutout_depth]")
+    load_offset: float = _param(0.03, "load strip centre, measured from the right edge",
+                                "in [load_width/2, cutout_width - load_width/2]")
+    load_width: float = _param(0.02, "width of the load strip on the underside of the arm",
+                               "in (0, cutout_width]")
+    load_direction: float = _param(1.0, "sign of the driven y displacement", "+1 or -1")
+    scale: float = _param(1.0, "multiplies all lengths")
+    name: ClassVar[str] = "lspecimen"
+
+    def _check(self) -> None:
+        self._check_l()
+        _in_range("support_depth", self.support_depth, 0, self.depth - self.cutout_depth,
+                  self.name)
+        self._check_load()
+
+    def groups(self, tess: Tessellation, l_min: float) -> tuple[np.ndarray, np.ndarray]:
+        support = np.flatnonzero(tess.nucleus[:, 1] < self.scale * self.support_depth)
+        return support, self.load_group(tess, l_min)
+
+
+@dataclasses.dataclass(frozen=True)
+class LPanel(_LShape, Specimen):
+    """Winkler's L-shaped panel: the L of LSpecimen, 100 mm thick, the bottom edge y = 0 fixed."""
+    width: float = _param(0.5, "W, overall width (x)")
+    depth: float = _param(0.5, "D, overall depth (y)")
+    cutout_width: float = _param(0.25, "W1, width of the cut-out at the lower right")
+    cutout_depth: float = _param(0.25, "D1, depth of the cut-out")
+    thickness: float = _param(0.1, "t, thickness (z)")
+    load_offset: float = _param(0.03, "load strip centre, measured from the right edge",
+                                "in [load_width/2, cutout_width - load_width/2]")
+    load_width: float = _param(0.02, "width of the load strip on the underside of the arm",
+                               "in (0, cutout_width]")
+    load_direction: float = _param(1.0, "sign of the driven y displacement", "+1 or -1")
+    scale: float = _param(1.0, "multiplies all lengths")
+    name: ClassVar[str] = "lpanel"
+
+    def _check(self) -> None:
+        self._check_l()
+        self._check_load()
+
+    def groups(self, tess: Tessellation, l_min: float) -> tuple[np.ndarray, np.ndarray]:
+        """support: particles with a boundary face of positive area on y = 0 (the whole bottom
+        edge of the leg, fixed); load: as LSpecimen."""
+        support = tess.touching(1, 0.0, min_area=CLIP_TOL * l_min ** 2)
+        return support, self.load_group(tess, l_min)
 
 
 @dataclasses.dataclass(frozen=True)
@@ -180,7 +226,7 @@ class Prism(Specimen):
                 tess.touching(1, self.scale * self.size_y, min_area=min_area))
 
 
-SPECIMENS: dict[str, type[Specimen]] = {cls.name: cls for cls in (LSpecimen, Prism)}
+SPECIMENS: dict[str, type[Specimen]] = {cls.name: cls for cls in (LSpecimen, LPanel, Prism)}
 
 
 def make_specimen(name: str, **params) -> Specimen:

@@ -35,11 +35,11 @@ def test_defaults_and_parameters():
     prism = make_specimen("prism", size_y=0.2, direction=-1)
     assert prism.parameters()["name"] == "prism" and prism.volume == pytest.approx(0.1 * 0.2 * 0.05)
     assert prism.load_direction_vector == (0.0, -1.0, 0.0)
-    assert set(SPECIMENS) == {"lspecimen", "prism"}
+    assert set(SPECIMENS) == {"lspecimen", "lpanel", "prism"}
 
 
 @pytest.mark.parametrize("name,params,message", [
-    ("beam", {}, "unknown specimen 'beam'; valid: lspecimen, prism"),
+    ("beam", {}, "unknown specimen 'beam'; valid: lspecimen, lpanel, prism"),
     ("lspecimen", {"colour": 1.0}, "unknown parameter 'colour'.*valid: width"),
     ("lspecimen", {"thickness": -0.05}, "'thickness'.*> 0"),
     ("lspecimen", {"width": 0.0}, "'width'.*> 0"),
@@ -48,6 +48,8 @@ def test_defaults_and_parameters():
     ("lspecimen", {"support_depth": 0.3}, r"'support_depth'.*\(0, 0.25\]"),
     ("lspecimen", {"load_offset": 0.245}, r"'load_offset'.*\[0.01, 0.24\]"),
     ("lspecimen", {"load_direction": 0.5}, "'load_direction'.*[+]1 or -1"),
+    ("lpanel", {"support_depth": 0.1}, "unknown parameter 'support_depth' of lpanel"),
+    ("lpanel", {"load_offset": 0.245}, r"'load_offset'.*\[0.01, 0.24\]"),
     ("prism", {"size_z": -1.0}, "'size_z'.*> 0"),
     ("prism", {"direction": 2.0}, "'direction'.*[+]1 or -1"),
 ])
@@ -107,6 +109,32 @@ def test_prism_groups_cover_bottom_and_top():
         assert area[on].sum() == pytest.approx(0.1 * 0.05, rel=1e-9)
         owners = np.unique(tess.boundary_particle[on & (area > 1e-12 * 0.012 ** 2)])
         assert np.array_equal(owners, group)
+
+
+def test_l_panel_is_the_l_with_the_bottom_edge_fixed(l_mesh):
+    """Winkler's panel: the L of lspecimen (same parameters but support_depth, 0.1 m thick); the
+    support is every particle with a boundary face on y = 0 (they cover the bottom edge exactly),
+    the load strip is that of lspecimen."""
+    panel = make_specimen("lpanel")
+    l_params = make_specimen("lspecimen").parameters()
+    assert panel.parameters() == {**{k: v for k, v in l_params.items() if k != "support_depth"},
+                                  "name": "lpanel", "thickness": 0.1}
+    assert panel.domain == g.Domain((0.5, 0.5, 0.1), (0.25, 0.25))
+    assert panel.volume == pytest.approx(2 * make_specimen("lspecimen").volume)
+    assert panel.min_dimension() == (pytest.approx(0.1), "thickness")
+    mesh = build_mesh(panel, 0.03, seed=2)
+    nuclei, _ = g.rsa_nuclei(panel.domain, 0.03, np.random.default_rng(2))
+    tess = g.tessellate(nuclei, panel.domain, 0.03)
+    area = tess.boundary_area()
+    bottom = np.array([np.abs(tess.boundary_vertices[a:b, 1]).max() < 1e-12
+                       for a, b in zip(tess.boundary_offsets[:-1], tess.boundary_offsets[1:])])
+    assert area[bottom].sum() == pytest.approx(0.25 * 0.1, rel=1e-9)
+    owners = np.unique(tess.boundary_particle[bottom & (area > 1e-12 * 0.03 ** 2)])
+    assert np.array_equal(owners, mesh.support) and mesh.nucleus[mesh.support, 1].max() < 0.03
+    # the load group: the same rule as lspecimen (the strip [0.46, 0.48] under the arm)
+    assert np.array_equal(mesh.load, make_specimen("lspecimen").load_group(tess, 0.03))
+    assert np.all(np.abs(mesh.nucleus[mesh.load, 0] - 0.47) < 0.01 + 2 * 0.03)
+    assert mesh.info["specimen"]["name"] == "lpanel" and mesh.info["load_direction"] == [0, 1, 0]
 
 
 def test_too_small_specimen_is_an_error():
