@@ -83,6 +83,10 @@ YADE = [
     (["--rate", "2.5e-4", "--ramp-t0", "1e-3"], "does not apply to a quasi-static rate"),
     (["--lmin", "0.3"], "l_min must be in (0, 0.05] m"),
     (["--set", "thickness=-1"], "'thickness' of lspecimen must be > 0"),
+    (["--specimen", "beam"], "invalid choice: 'beam'"),
+    (["--specimen", "prism"], "invalid choice: 'prism'"),
+    (["--specimen", "lpanel", "--set", "support_depth=0.1"], "unknown parameter 'support_depth'"),
+    (["--specimen", "lpanel", "--lmin", "0.3"], "l_min must be in (0, 0.1] m"),
 ]
 # bad only once the mesh (or YADE's critical step) is known: refused before any stepping
 YADE_AFTER_MESH = [

@@ -1,14 +1,17 @@
 """The L-specimen in YADE: the facet-law plugin (facetlaw.py) run to a stop criterion, results in
 the lattice_ref format (run.json, response.csv, facets.npz, crack.vtp, PNG figures, mesh).
 
-    yade -n -x yade_scripts/lspecimen.py [--rate 2.4] [--lmin 0.015] [--seed 1] [--out DIR]
-         [--set name=value ...] [--elastic] [--ramp-t0 S] [--t-end S | --u-end M] ...
+    yade -n -x yade_scripts/lspecimen.py [--specimen lspecimen|lpanel] [--rate 2.4] [--lmin 0.015]
+         [--seed 1] [--out DIR] [--set name=value ...] [--elastic] [--ramp-t0 S]
+         [--t-end S | --u-end M] ...
     /usr/bin/python3 yade_scripts/lspecimen.py ...      (the same, without YADE's servers)
     yade-batch yade_scripts/rates.table yade_scripts/lspecimen.py    (the same names as columns)
 
 The run stops at --u-end (default 2 mm of load-point displacement) or --t-end, or earlier once
 the load force has stayed below --stop-fraction (default 0.05) of its peak while the load point
-moved by a tenth of --u-end (and at least the displacement at the peak). Exit status
+moved by a tenth of --u-end (and at least the displacement at the peak). --specimen chooses the
+L (lattice_ref.specimens): lspecimen (the paper's, default) or lpanel (Winkler's panel, 100 mm
+thick, bottom edge fixed); a yade-batch table may name it in a ``specimen`` column. Exit status
 (lattice_ref.runconfig): 0 done, 2 bad input (nothing written), 3 diverged (results written,
 "complete": false), 128 + N stopped by signal N (results written, "complete": false).
 
@@ -36,18 +39,26 @@ from lattice_ref.loading import LoadHistory                                     
 from lattice_ref.specimens import SPECIMENS, build_mesh, check_l_min, make_specimen  # noqa: E402
 from lattice_ref.stopping import STOP_WINDOW_FRACTION                             # noqa: E402
 
-PROG, SPECIMEN = "lspecimen.py", "lspecimen"
+PROG, SPECIMEN = "lspecimen.py", "lspecimen"     # SPECIMEN: the default of --specimen
+SPECIMEN_CHOICES = ("lspecimen", "lpanel")      # the L-shaped specimens of lattice_ref.specimens
 QS_RAMP_M = 2e-5             # m, smooth start of a mass-scaled quasi-static run
 QS_SCALING_AGREEMENT = 0.01    # peaks of two mass scalings agree within this (tested; README)
 ENGINE_OPTIONS = {"dt_safety": rc.DT_SAFETY, "dt": None, "qs_rate": rc.QUASI_STATIC_RATE}
+
+
+def _specimen_fields(name: str) -> list[str]:
+    return [f.name for f in dataclasses.fields(SPECIMENS[name])]
 
 
 def parser():
     p = rc.ArgumentParser(prog=PROG, description=__doc__.split("\n\n")[0],
                           epilog="--set names: material " + ", ".join(
                               [*lr_params.MATERIAL_DEFAULTS, *lr_params.MATERIAL_OPTIONAL])
-                          + "; specimen " + ", ".join(
-                              f.name for f in dataclasses.fields(SPECIMENS[SPECIMEN])))
+                          + "; specimen " + "; ".join(
+                              f"{name}: " + ", ".join(_specimen_fields(name))
+                              for name in SPECIMEN_CHOICES))
+    p.add_argument("--specimen", choices=SPECIMEN_CHOICES,
+                   help=f"the L-shaped specimen (default {SPECIMEN})")
     rc.add_case_arguments(p)
     step = p.add_mutually_exclusive_group()
     step.add_argument("--dt-safety", type=float, dest="dt_safety",
@@ -69,10 +80,12 @@ def table_values() -> dict:
     if not utils.runningInBatch():
         return {}
     options_ = {name: default for name, (default, _, _) in rc.CASE_OPTIONS.items()}
-    options_.update(out=None, elastic=False, overwrite=False, **ENGINE_OPTIONS)
+    options_.update(out=None, elastic=False, overwrite=False, specimen=SPECIMEN, **ENGINE_OPTIONS)
     names = dict(options_, **lr_params.MATERIAL_DEFAULTS)
     names.update({n: None for n in lr_params.MATERIAL_OPTIONAL})
-    names.update({f.name: f.default for f in dataclasses.fields(SPECIMENS[SPECIMEN])})
+    for specimen in SPECIMEN_CHOICES:
+        names.update({f.name: f.default for f in dataclasses.fields(SPECIMENS[specimen])
+                      if f.name not in names})
     utils.readParamsFromTable(noTableOk=True, **names)
     from yade import O
     from yade.params import table
@@ -95,8 +108,12 @@ def options(argv) -> dict:
     merged["set"] = sets
     for name, default in ENGINE_OPTIONS.items():
         merged.setdefault(name, default)
+    specimen = merged.pop("specimen", None) or SPECIMEN
     values = rc.case_values(merged)
     check(values)
+    if specimen not in SPECIMEN_CHOICES:                 # a yade-batch column (argparse checks --specimen)
+        raise rc.BadInput(f"--specimen must be one of {', '.join(SPECIMEN_CHOICES)}, got {specimen!r}")
+    values["specimen"] = specimen
     return values
 
 
@@ -123,7 +140,8 @@ def check(values: dict) -> None:
 
 def default_out(values: dict) -> str:
     tag = f"v{values['rate']:g}_l{1e3 * values['lmin']:g}mm_s{values['seed']}"
-    return os.path.join("results", f"yade_{SPECIMEN}_{tag}{'_elastic' if values['elastic'] else ''}")
+    return os.path.join("results", f"yade_{values['specimen']}_{tag}"
+                                   f"{'_elastic' if values['elastic'] else ''}")
 
 
 def loading(values: dict) -> tuple[LoadHistory, float, float]:
@@ -144,10 +162,10 @@ def setup(argv):
     values = options(argv)
     try:
         settings = lr_params.parse_set(values["set"])
-        material, spec_params = lr_params.split_settings(
-            settings, [f.name for f in dataclasses.fields(SPECIMENS[SPECIMEN])])
+        material, spec_params = lr_params.split_settings(settings,
+                                                         _specimen_fields(values["specimen"]))
         law = lr_params.make_law(material, elastic=values["elastic"])
-        specimen = make_specimen(SPECIMEN, **spec_params)
+        specimen = make_specimen(values["specimen"], **spec_params)
         check_l_min(specimen, values["lmin"])
         history, t_end, time_scale = loading(values)
     except ValueError as err:
@@ -180,7 +198,7 @@ def _main(argv, signals) -> int:
     except (rc.BadInput, ValueError) as err:
         return rc.fail(PROG, err)
     from yade_scripts import facetlaw   # imports YADE: after the input checks, which fail fast
-    print(f"{PROG}: {SPECIMEN}, {mesh.n_particles} particles, {mesh.n_facets} facets, "
+    print(f"{PROG}: {values['specimen']}, {mesh.n_particles} particles, {mesh.n_facets} facets, "
           f"rate {values['rate']:g} m/s, {'elastic' if values['elastic'] else 'damage'} law, "
           f"t_end {t_end * time_scale:.4g} s -> {out}")
     if time_scale != 1:
