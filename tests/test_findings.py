@@ -185,3 +185,16 @@ def test_quotes_are_verbatim():
     for finding in fd.FINDINGS:
         for fragment in finding.quote:
             assert fragment in text, (finding.name, fragment)
+
+
+def test_not_comparable_says_whether_runs_or_experimental_data_are_missing():
+    """The Ožbolt et al. rows are empty by design: those findings lack experimental data, not
+    runs; a finding whose runs are missing says runs."""
+    _, result = _status(study(drop=("elastic",)))
+    by = result.set_index("finding")
+    assert by.loc[_name("quasi-static: model"), "missing"] == fd.MISSING_EXPERIMENT
+    assert by.loc[_name("model over"), "missing"] == fd.MISSING_EXPERIMENT
+    assert by.loc[_name("0.1 m/s"), "missing"] == fd.MISSING_RUNS
+    assert (by.loc[by["status"] != fd.NOT_COMPARABLE, "missing"] == "").all()
+    _, result = _status(study(drop=("rate_series",)))
+    assert result.set_index("finding").loc[_name("model over"), "missing"] == fd.MISSING_RUNS

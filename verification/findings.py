@@ -6,8 +6,9 @@ study" (text in ../shared/paper/); each Finding quotes its sentences verbatim (f
 by " [...] " where a figure caption interrupts the text). Each quantitative reading of a
 qualitative sentence is a module constant below, with its justification. A FAIL is a result:
 the constants are readings of the text, never tuned to the runs. NOT COMPARABLE names what is
-missing. The checks read the tables of verification.tables, built from the measures table
-(verification.measures.measures_table)."""
+missing, and the ``missing`` column whether that is runs (the study lacks them) or experimental
+data (the Ožbolt et al. rows are empty by design). The checks read the tables of
+verification.tables, built from the measures table (verification.measures.measures_table)."""
 from __future__ import annotations
 
 import dataclasses
@@ -120,8 +121,20 @@ def _change(row) -> str:
     return f"{row['change_pct_mean']:+.1f}{std} % (n {row['change_pct_n']})"
 
 
-def _missing(what) -> tuple[str, str]:
-    return NOT_COMPARABLE, "missing: " + "; ".join(what)
+# What a NOT COMPARABLE lacks: runs of the study (a study that should have planned them), or
+# experimental data (the Ožbolt et al. rows are empty by design: that paper is not available).
+MISSING_RUNS, MISSING_EXPERIMENT = "runs", "experimental data"
+
+
+def _missing(what, kind: str = MISSING_RUNS) -> tuple[str, str]:
+    return NOT_COMPARABLE, f"missing {kind}: " + "; ".join(what)
+
+
+def missing_kind(status: str, evidence: str) -> str:
+    """MISSING_RUNS or MISSING_EXPERIMENT for a NOT COMPARABLE check, "" otherwise."""
+    if status != NOT_COMPARABLE:
+        return ""
+    return MISSING_EXPERIMENT if evidence.startswith(f"missing {MISSING_EXPERIMENT}:") else MISSING_RUNS
 
 
 def _verdict(ok: bool, evidence) -> tuple[str, str]:
@@ -286,34 +299,35 @@ def check_particle_size(study, engine):
     return _verdict(ok, evidence)
 
 
-def _experiment_ratios(study, engine, rates) -> tuple[dict, list]:
-    """{rate: mean peak / experimental peak} and the list of what is missing."""
-    ratios, missing = {}, []
+def _experiment_ratios(study, engine, rates) -> tuple[dict, list, str]:
+    """{rate: mean peak / experimental peak}, the list of what is missing and its kind (runs
+    where a model peak is missing, else experimental data)."""
+    ratios, runs, data = {}, [], []
     for rate in rates:
         row = study.peak_row(engine, rate)
         if row is None or row["peak_N_n"] == 0:
-            missing.append(f"model peak at {rate:g} m/s")
+            runs.append(f"model peak at {rate:g} m/s")
         elif np.isnan(row["experiment_peak_N"]):
-            missing.append(f"experimental peak at {rate:g} m/s ({row['experiment_how_obtained']})")
+            data.append(f"experimental peak at {rate:g} m/s ({row['experiment_how_obtained']})")
         else:
             ratios[rate] = row["peak_over_experiment"]
-    return ratios, missing
+    return ratios, runs + data, MISSING_RUNS if runs else MISSING_EXPERIMENT
 
 
 def check_quasi_static_match(study, engine):
     rates = _quasi_static(study.rates(engine)) or [PAPER_RATES_M_S[0]]
-    ratios, missing = _experiment_ratios(study, engine, rates)
+    ratios, missing, kind = _experiment_ratios(study, engine, rates)
     if missing:
-        return _missing(missing)
+        return _missing(missing, kind)
     return _verdict(all(abs(q - 1) <= REASONABLE_MATCH_PCT / 100 for q in ratios.values()),
                     [f"{r:g} m/s: model / experiment {q:.2f}" for r, q in ratios.items()])
 
 
 def check_over_and_underestimate(study, engine):
     over, under = (0.35, 0.74), DIFFER_RATES_M_S
-    ratios, missing = _experiment_ratios(study, engine, over + under)
+    ratios, missing, kind = _experiment_ratios(study, engine, over + under)
     if missing:
-        return _missing(missing)
+        return _missing(missing, kind)
     ok = all(ratios[r] > 1 for r in over) and all(ratios[r] < 1 for r in under)
     return _verdict(ok, [f"{r:g} m/s: model / experiment {q:.2f}" for r, q in ratios.items()])
 
@@ -402,7 +416,8 @@ FINDINGS = (
 
 def check_all(table: pd.DataFrame, experiments: pd.DataFrame | None = None) -> pd.DataFrame:
     """Every finding for every engine of the measures table: columns finding, engine, status,
-    evidence, reading, quote (fragments joined by " [...] "), section. ``experiments``:
+    missing (for NOT COMPARABLE: MISSING_RUNS or MISSING_EXPERIMENT, else ""), evidence,
+    reading, quote (fragments joined by " [...] "), section. ``experiments``:
     verification.experiments.read_experiments() by default."""
     study = Study(table, read_experiments() if experiments is None else experiments)
     rows = []
@@ -410,7 +425,8 @@ def check_all(table: pd.DataFrame, experiments: pd.DataFrame | None = None) -> p
         for engine in study.engines:
             status, evidence = finding.check(study, engine)
             rows.append({"finding": finding.name, "engine": engine, "status": status,
+                         "missing": missing_kind(status, evidence),
                          "evidence": evidence, "reading": finding.reading,
                          "quote": " [...] ".join(finding.quote), "section": finding.section})
-    return pd.DataFrame(rows, columns=["finding", "engine", "status", "evidence", "reading",
-                                       "quote", "section"])
+    return pd.DataFrame(rows, columns=["finding", "engine", "status", "missing", "evidence",
+                                       "reading", "quote", "section"])

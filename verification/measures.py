@@ -64,6 +64,8 @@ BRANCH_MIN_THROUGH = 0.5
 LOADING_AREA_RADIUS_M = 0.05
 
 RUN_FIELDS = ("complete", "stop_reason", "n_particles", "n_facets")
+# the L-shaped specimens (lattice_ref.specimens: the same L and load strip), whose crack measures apply
+L_SPECIMENS = ("lspecimen", "lpanel")
 
 
 def _curve(response):
@@ -266,8 +268,8 @@ def damaged_facet_history(snapshot_time_s, snapshot_damage,
 
 
 def run_measures(folder: str, work_displacement_m: float = WORK_DISPLACEMENT_M) -> dict:
-    """All measures of one results folder, NaN where not applicable (crack measures need the
-    L-specimen and the mesh; the loading-area share needs facets.npz ``dissipated_J``), plus the
+    """All measures of one results folder, NaN where not applicable (crack measures need an
+    L-shaped specimen, L_SPECIMENS, and the mesh; the loading-area share needs facets.npz ``dissipated_J``), plus the
     run.json fields RUN_FIELDS."""
     res = read_results(folder)
     run, response, facets = res["run"], res["response"], res["facets"]
@@ -284,7 +286,7 @@ def run_measures(folder: str, work_displacement_m: float = WORK_DISPLACEMENT_M) 
            "n_damaged_final": int((facets["damage"] > DAMAGE_THRESHOLD).sum()),
            "crack_direction_deg": np.nan, "crack_branches": np.nan, "loading_area_share": np.nan}
     specimen = run.get("specimen", {})
-    if isinstance(specimen, dict) and specimen.get("name") == "lspecimen" \
+    if isinstance(specimen, dict) and specimen.get("name") in L_SPECIMENS \
             and os.path.exists(os.path.join(folder, "mesh.npz")):
         mesh = Mesh.read(folder)
         damage = facets["damage"]
