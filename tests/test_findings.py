@@ -188,13 +188,25 @@ def test_quotes_are_verbatim():
 
 
 def test_not_comparable_says_whether_runs_or_experimental_data_are_missing():
-    """The Ožbolt et al. rows are empty by design: those findings lack experimental data, not
-    runs; a finding whose runs are missing says runs."""
-    _, result = _status(study(drop=("elastic",)))
+    """The Ožbolt et al. rows are empty by design: those findings lack experimental data (also
+    where runs lack: runs cannot make them comparable); a finding whose runs are missing says
+    runs; an engine the study runs none of a finding's groups with: not planned."""
+    table = study()
+    table = table[~((table["group"] == "elastic") & (table["rate_m_s"] == 0.1))]
+    _, result = _status(table)
     by = result.set_index("finding")
     assert by.loc[_name("quasi-static: model"), "missing"] == fd.MISSING_EXPERIMENT
     assert by.loc[_name("model over"), "missing"] == fd.MISSING_EXPERIMENT
     assert by.loc[_name("0.1 m/s"), "missing"] == fd.MISSING_RUNS
     assert (by.loc[by["status"] != fd.NOT_COMPARABLE, "missing"] == "").all()
     _, result = _status(study(drop=("rate_series",)))
-    assert result.set_index("finding").loc[_name("model over"), "missing"] == fd.MISSING_RUNS
+    row = result.set_index("finding").loc[_name("model over")]
+    assert row["missing"] == fd.MISSING_EXPERIMENT and "also missing runs: model peak" in row["evidence"]
+    both = pd.concat([study("yade"), study("lattice_ref", drop=("parametric", "particle_size"))])
+    planned = set(zip(both["engine"], both["group"]))
+    result = fd.check_all(both, planned=planned)
+    rows = result[result["engine"] == "lattice_ref"].set_index("finding")
+    assert rows.loc[_name("E0 strongly"), "missing"] == fd.NOT_PLANNED
+    assert "no lattice_ref runs in parametric" in rows.loc[_name("E0 strongly"), "evidence"]
+    assert rows.loc[_name("finer mesh"), "missing"] == fd.NOT_PLANNED
+    assert rows.loc[_name("peak grows"), "status"] == fd.PASS

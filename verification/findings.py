@@ -18,7 +18,7 @@ import numpy as np
 import pandas as pd
 
 from . import measures as ms
-from .experiments import read_experiments
+from .experiments import OZBOLT_SERIES, experiment_at, read_experiments
 from .tables import STUDY_TAGS, crack_table, particle_size_table, peak_table, sensitivity_table
 
 PASS, FAIL, NOT_COMPARABLE = "PASS", "FAIL", "NOT COMPARABLE"
@@ -78,6 +78,7 @@ class Finding:
     quote: tuple            # verbatim fragments of the paper's text
     reading: str            # the quantitative reading checked
     check: Callable         # (Study, engine) -> (status, evidence)
+    groups: tuple = ("rate_series",)  # the study groups an engine needs runs in to be checked
 
 
 class Study:
@@ -86,6 +87,7 @@ class Study:
     def __init__(self, table: pd.DataFrame, experiments: pd.DataFrame):
         table = table.reindex(columns=[*table.columns, *(t for t in STUDY_TAGS if t not in table)])
         self.engines = sorted(table["engine"].dropna().unique())
+        self.experiments = experiments
         self.peaks = peak_table(table, experiments)
         self.sensitivity = sensitivity_table(table)
         self.cracks = crack_table(table)
@@ -121,20 +123,26 @@ def _change(row) -> str:
     return f"{row['change_pct_mean']:+.1f}{std} % (n {row['change_pct_n']})"
 
 
-# What a NOT COMPARABLE lacks: runs of the study (a study that should have planned them), or
-# experimental data (the Ožbolt et al. rows are empty by design: that paper is not available).
-MISSING_RUNS, MISSING_EXPERIMENT = "runs", "experimental data"
+# What a NOT COMPARABLE lacks: runs (a study that should have them), experimental data (the
+# Ožbolt et al. rows are empty by design: that paper is not available; runs cannot make such a
+# finding comparable, so this kind wins where both lack), or nothing the study meant to have: it
+# runs none of the finding's groups with that engine (the parametric study is YADE's only).
+MISSING_RUNS, MISSING_EXPERIMENT, NOT_PLANNED = "runs", "experimental data", "not planned"
 
 
-def _missing(what, kind: str = MISSING_RUNS) -> tuple[str, str]:
-    return NOT_COMPARABLE, f"missing {kind}: " + "; ".join(what)
+def _missing(what, kind: str = MISSING_RUNS, also=()) -> tuple[str, str]:
+    text = f"missing {kind}: " + "; ".join(what)
+    return NOT_COMPARABLE, text + ("; also missing runs: " + "; ".join(also) if also else "")
 
 
 def missing_kind(status: str, evidence: str) -> str:
-    """MISSING_RUNS or MISSING_EXPERIMENT for a NOT COMPARABLE check, "" otherwise."""
+    """MISSING_RUNS, MISSING_EXPERIMENT or NOT_PLANNED for a NOT COMPARABLE check, else ""."""
     if status != NOT_COMPARABLE:
         return ""
-    return MISSING_EXPERIMENT if evidence.startswith(f"missing {MISSING_EXPERIMENT}:") else MISSING_RUNS
+    for kind in (MISSING_EXPERIMENT, NOT_PLANNED):
+        if evidence.startswith(f"missing {kind}:") or evidence.startswith(f"{kind}:"):
+            return kind
+    return MISSING_RUNS
 
 
 def _verdict(ok: bool, evidence) -> tuple[str, str]:
@@ -299,35 +307,41 @@ def check_particle_size(study, engine):
     return _verdict(ok, evidence)
 
 
-def _experiment_ratios(study, engine, rates) -> tuple[dict, list, str]:
-    """{rate: mean peak / experimental peak}, the list of what is missing and its kind (runs
-    where a model peak is missing, else experimental data)."""
+def _experiment_ratios(study, engine, rates) -> tuple[dict, list, list]:
+    """{rate: mean peak / experimental peak}, the experimental peaks and the model peaks
+    missing."""
     ratios, runs, data = {}, [], []
     for rate in rates:
         row = study.peak_row(engine, rate)
+        exp = experiment_at(study.experiments, OZBOLT_SERIES, rate) or {}
+        if np.isnan(exp.get("peak_force_N", np.nan)):
+            data.append(f"experimental peak at {rate:g} m/s "
+                        f"({exp.get('how_obtained', 'not in the experiments table')})")
         if row is None or row["peak_N_n"] == 0:
             runs.append(f"model peak at {rate:g} m/s")
-        elif np.isnan(row["experiment_peak_N"]):
-            data.append(f"experimental peak at {rate:g} m/s ({row['experiment_how_obtained']})")
-        else:
+        elif not np.isnan(exp.get("peak_force_N", np.nan)):
             ratios[rate] = row["peak_over_experiment"]
-    return ratios, runs + data, MISSING_RUNS if runs else MISSING_EXPERIMENT
+    return ratios, data, runs
+
+
+def _missing_comparison(data, runs) -> tuple[str, str]:
+    return _missing(data, MISSING_EXPERIMENT, also=runs) if data else _missing(runs)
 
 
 def check_quasi_static_match(study, engine):
     rates = _quasi_static(study.rates(engine)) or [PAPER_RATES_M_S[0]]
-    ratios, missing, kind = _experiment_ratios(study, engine, rates)
-    if missing:
-        return _missing(missing, kind)
+    ratios, data, runs = _experiment_ratios(study, engine, rates)
+    if data or runs:
+        return _missing_comparison(data, runs)
     return _verdict(all(abs(q - 1) <= REASONABLE_MATCH_PCT / 100 for q in ratios.values()),
                     [f"{r:g} m/s: model / experiment {q:.2f}" for r, q in ratios.items()])
 
 
 def check_over_and_underestimate(study, engine):
     over, under = (0.35, 0.74), DIFFER_RATES_M_S
-    ratios, missing, kind = _experiment_ratios(study, engine, over + under)
-    if missing:
-        return _missing(missing, kind)
+    ratios, data, runs = _experiment_ratios(study, engine, over + under)
+    if data or runs:
+        return _missing_comparison(data, runs)
     ok = all(ratios[r] > 1 for r in over) and all(ratios[r] < 1 for r in under)
     return _verdict(ok, [f"{r:g} m/s: model / experiment {q:.2f}" for r, q in ratios.items()])
 
@@ -340,13 +354,13 @@ FINDINGS = (
     Finding("quasi-static: no effect of rho", "3.2, Fig. 3",
             ("There is no effect of material density, ρ .",),
             f"at the quasi-static rate |change of peak| for rho x1.5 < {NO_EFFECT_PCT:g} %",
-            check_qs_rho_no_effect),
+            check_qs_rho_no_effect, ("parametric",)),
     Finding("quasi-static: E0, ft, Gt influential", "3.2, Fig. 3",
             ("For static loading, both the elastic and fracture material characteristics plays a "
              "crucial role.", "The maximum loading force is mainly influenced by the stiffness "
              "parameter E_0 , tensile strength f_t and meso-scopic fracture energy G_f ."),
             f"at the quasi-static rate |change| >= {INFLUENTIAL_PCT:g} % for each of E, ft, Gt x1.5",
-            check_qs_fracture_and_stiffness),
+            check_qs_fracture_and_stiffness, ("parametric",)),
     Finding("increased rates: ft, Gt almost vanish, rho takes their place", "3.2, Fig. 3",
             ("With increasing loading rate, the effect of fracture parameters diminish, the most "
              "important material parameters become E_0 and ρ .",
@@ -354,7 +368,7 @@ FINDINGS = (
              "rate almost disappear, while the influence of material density ρ takes their place."),
             f"at each dynamic rate below {REGAIN_RATE_M_S:g} m/s: |change| < "
             f"{ALMOST_DISAPPEAR_PCT:g} % for ft and Gt, >= {INFLUENTIAL_PCT:g} % for rho",
-            check_intermediate_rates),
+            check_intermediate_rates, ("parametric",)),
     Finding("rates >= 0.74 m/s: ft, Gt influential again, with cracking in the loading area",
             "3.2, Figs. 3 and 5",
             ("However, the influence of the fracture parameters appears again for rates larger or "
@@ -363,22 +377,22 @@ FINDINGS = (
             f"at each rate >= {REGAIN_RATE_M_S:g} m/s: |change| >= {INFLUENTIAL_PCT:g} % for ft "
             f"and Gt, and >= {LOADING_AREA_CRACKING_SHARE:.0%} of the dissipated energy within "
             f"{ms.LOADING_AREA_RADIUS_M:g} m of the load strip",
-            check_regain_with_loading_area_cracking),
+            check_regain_with_loading_area_cracking, ("parametric",)),
     Finding("E0 strongly influential at all rates", "3.2, Fig. 3",
             ("The elastic modulus E_0 is strongly influential for all displacement rates.",),
             f"at every rate of the rate series |change| >= {STRONGLY_INFLUENTIAL_PCT:g} % for E x1.5",
-            check_E_all_rates),
+            check_E_all_rates, ("parametric",)),
     Finding("0.1 m/s: elastic and inelastic behave the same", "3.2, Fig. 4",
             ("One can see that for rate 0.1 m/s , the elastic and inelastic models behave",
              "the same. The cracking does not have any effect on loading force."),
             f"at {SAME_RATE_M_S:g} m/s the mean elastic first peak is within {SAME_PCT:g} % of the "
             "mean inelastic peak",
-            check_elastic_same_at_low_rate),
+            check_elastic_same_at_low_rate, ("elastic",)),
     Finding("1.0 and 2.4 m/s: elastic and inelastic differ", "3.2, Fig. 4",
             ("But for rates 1.0 m/s and 2.4 m/s, the cracking effect appears.",),
             f"at 1.0 and 2.4 m/s the mean elastic first peak differs from the mean inelastic peak "
             f"by more than {SAME_PCT:g} % (or the elastic runs have no first peak)",
-            check_elastic_differs_at_high_rates),
+            check_elastic_differs_at_high_rates, ("elastic",)),
     Finding("quasi-static crack horizontal", "3.3, Fig. 5",
             ("For quasi-static loading, the crack propagates in horizontal direction.",),
             f"mean crack inclination within {ms.CORNER_RADIUS_M:g} m of the corner <= "
@@ -400,7 +414,7 @@ FINDINGS = (
             ("The finer (coarser) discretization yields lower (higher) peak loads than the reference "
              "simulation, respectively.",),
             "mean peak: every finer l_min < reference l_min < every coarser l_min, at the same rate",
-            check_particle_size),
+            check_particle_size, ("particle_size",)),
     Finding("quasi-static: model matches the experiment", "3.4, Fig. 6",
             ("Reasonable match is for quasi-static rate, where the material parameters were "
              "identified.",),
@@ -414,16 +428,24 @@ FINDINGS = (
 )
 
 
-def check_all(table: pd.DataFrame, experiments: pd.DataFrame | None = None) -> pd.DataFrame:
+def check_all(table: pd.DataFrame, experiments: pd.DataFrame | None = None,
+              planned=None) -> pd.DataFrame:
     """Every finding for every engine of the measures table: columns finding, engine, status,
-    missing (for NOT COMPARABLE: MISSING_RUNS or MISSING_EXPERIMENT, else ""), evidence,
+    missing (for NOT COMPARABLE: MISSING_RUNS, MISSING_EXPERIMENT or NOT_PLANNED, else ""), evidence,
     reading, quote (fragments joined by " [...] "), section. ``experiments``:
-    verification.experiments.read_experiments() by default."""
+    verification.experiments.read_experiments() by default. ``planned``: the (engine, group)
+    pairs the study planned (verification.study); a finding none of whose groups the study
+    planned with an engine is NOT COMPARABLE, NOT_PLANNED, for it (not a lack of runs)."""
     study = Study(table, read_experiments() if experiments is None else experiments)
+    planned = None if planned is None else set(planned)
     rows = []
     for finding in FINDINGS:
         for engine in study.engines:
-            status, evidence = finding.check(study, engine)
+            if planned is not None and not any((engine, g) in planned for g in finding.groups):
+                status, evidence = NOT_COMPARABLE, (f"{NOT_PLANNED}: the study has no {engine} runs "
+                                                    f"in {' or '.join(finding.groups)}")
+            else:
+                status, evidence = finding.check(study, engine)
             rows.append({"finding": finding.name, "engine": engine, "status": status,
                          "missing": missing_kind(status, evidence),
                          "evidence": evidence, "reading": finding.reading,
