@@ -1,0 +1,271 @@
+"""The study as data (verification/study.yaml, study-quick.yaml) expanded into run specs by
+verification/study.py: counts per group, one id per run, commands the engines' own parsers
+accept, tags consistent with the commands, dependencies, switches in the YAML. No simulation."""
+import copy
+import importlib.util
+import os
+
+import pytest
+
+from lattice_ref import params as lr_params
+from lattice_ref import runconfig as rc
+from lattice_ref.specimens import SPECIMENS, make_specimen
+from verification import study as st
+from verification.tables import STUDY_TAGS
+
+ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+FULL = os.path.join(ROOT, "verification", "study.yaml")
+QUICK = os.path.join(ROOT, "verification", "study-quick.yaml")
+PAPER_RATES = [0.25e-3, 0.1, 0.35, 0.74, 1.0, 2.4]
+
+
+@pytest.fixture(scope="module")
+def full():
+    return st.load_plan(FULL)
+
+
+@pytest.fixture(scope="module")
+def quick():
+    return st.load_plan(QUICK)
+
+
+def _lspecimen_module():
+    spec = importlib.util.spec_from_file_location(
+        "lspecimen", os.path.join(ROOT, "yade_scripts", "lspecimen.py"))
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    return module
+
+
+def _runs(plan, group, **tags):
+    return [plan.runs[i] for i in plan.groups[group]
+            if all(plan.runs[i].tags[k] == v for k, v in tags.items())]
+
+
+def test_group_counts_of_the_full_study(full):
+    count = {g: len(m) for g, m in full.groups.items()}
+    assert count == {"rate_series": 6 * 5 + 6 * 3, "parametric": 6 * 3 * 5, "elastic": 3 * 3 + 3,
+                     "ramp": 3 * 3, "particle_size": 2 * 3 * 3, "crosscheck": 2 * 2 * 3 + 2,
+                     "scaling_check": 4, "winkler": 4, "winkler_size": 3}
+    assert "remedy" not in full.groups                    # enabled: false plans nothing
+    assert len(full.runs) == 48 + 72 + 12 + 9 + 12 + 14 + 4 + 4 + 3
+    assert list(full.calibrations) == ["winkler"] and full.jobs == len(full.runs) + 1
+    yade = _runs(full, "rate_series", engine="yade")
+    assert sorted({r.tags["rate_m_s"] for r in yade}) == PAPER_RATES
+    assert sorted({r.tags["seed"] for r in yade}) == [1, 2, 3, 4, 5]
+    assert sorted({r.tags["seed"] for r in _runs(full, "rate_series", engine="lattice_ref")}) == [1, 2, 3]
+    assert {r.tags["l_min_m"] for r in _runs(full, "rate_series")} == {0.015}
+    variants = {r.tags["variant"] for r in _runs(full, "parametric")}
+    assert variants == {"reference", "E x1.5", "ft x1.5", "Gt x1.5", "rho x1.5"}
+    assert {r.engine for r in _runs(full, "parametric")} == {"yade"}
+    assert {(r.engine, r.tags["rate_m_s"]) for r in _runs(full, "elastic")} == \
+        {(e, v) for e in ("yade", "lattice_ref") for v in (0.1, 1.0, 2.4)}
+    assert {r.tags["ramp_t0_s"] for r in _runs(full, "ramp")} == {2e-5, 5e-5, 1e-4}
+    assert {(r.tags["rate_m_s"], r.tags["l_min_m"]) for r in _runs(full, "particle_size")} == \
+        {(v, l) for v in (0.1, 2.4) for l in (0.0075, 0.015, 0.03)}
+    assert {(r.tags["seed"], r.tags["l_min_m"]) for r in _runs(full, "winkler")} == \
+        {(s, 0.015) for s in (2, 3, 4, 5)}
+    assert {r.tags["l_min_m"] for r in _runs(full, "winkler_size")} == {0.01, 0.015, 0.02}
+
+
+def test_shared_runs_are_planned_once(full):
+    """The parametric reference and the 15 mm particle-size runs are the rate series' runs."""
+    ids = [r.id for r in full.runs.values()]
+    assert len(ids) == len(set(ids)) == len({r.rule for r in full.runs.values()})
+    assert len({r.folder for r in full.runs.values()}) == len(ids)
+    refs = _runs(full, "parametric", variant="reference")
+    assert len(refs) == 18 and all(r.groups[:2] == ["rate_series", "parametric"] for r in refs)
+    size15 = _runs(full, "particle_size", l_min_m=0.015)
+    assert len(size15) == 6 and all("rate_series" in r.groups for r in size15)
+    assert full.runs["yade/l15/v2.4/s1"].groups == ["rate_series", "parametric", "particle_size"]
+
+
+def test_ids_are_readable_and_folders_never_nest(full):
+    for rid in ("yade/l15/v2.4/s1", "yade/l15/v2.4/ft1.5/s1", "lattice_ref/l15/v0.00025/s2",
+                "yade/l15/v1/elastic/s1", "yade/l15/v2.4/t0-0.05ms/s3", "yade/l7.5/v0.1/s2",
+                "yade/small/l10/v2.4/elastic/dt0.4/s1", "lattice_ref/small/l10/v0.00025/s1",
+                "yade/panel/l15/v0.00025/fit/s2", "yade/panel/l30/v0.00025/scaling1.3/s1"):
+        assert rid in full.runs, rid
+    folders = sorted(r.folder for r in full.runs.values()) + \
+        [c.folder for c in full.calibrations.values()]
+    for a in folders:
+        assert not [b for b in folders if b != a and b.startswith(a + os.sep)], a
+        assert a.startswith(full.paths["runs"] + os.sep)
+
+
+def _case(values: dict) -> dict:
+    """The checks of the engines' setup that need no mesh: case values, --set, specimen, law."""
+    case = rc.case_values(values)
+    settings = lr_params.parse_set(case["set"])
+    name = values.get("specimen") or "lspecimen"
+    fields = [f for f in make_specimen(name).parameters() if f != "name"]
+    material, spec = lr_params.split_settings(settings, fields)
+    lr_params.make_law(material, elastic=case["elastic"])
+    make_specimen(name, **spec)
+    return {**case, "material": material, "specimen_params": spec, "specimen": name}
+
+
+def test_commands_parse_with_the_engines_own_parsers(full, quick):
+    from lattice_ref.implicit import cli
+    lspecimen = _lspecimen_module()
+    for plan in (full, quick):
+        for run in plan.runs.values():
+            args = [*run.args, "--out", "x"]
+            if run.dt_from:
+                args += ["--dt", "1e-7"]
+            if run.fit_from:
+                args += ["--set", "ft=3e6", "--set", "Gt=50"]
+            if run.engine == "lattice_ref":
+                assert run.command[:4] == ["/usr/bin/python3", "-m", "lattice_ref", "run"]
+                parsed = vars(cli.parser().parse_args(args))
+                assert parsed["specimen"] in SPECIMENS
+                values = _case(parsed)
+            else:
+                assert run.command[:2] == ["/usr/bin/python3", "yade_scripts/lspecimen.py"]
+                values = lspecimen.options(args)
+                values = _case({**values, "set": values["set"]})
+            assert values["rate"] == run.tags["rate_m_s"] and values["seed"] == run.tags["seed"]
+            assert values["lmin"] == run.tags["l_min_m"] and values["specimen"] == run.tags["specimen"]
+            assert values["elastic"] == run.tags["elastic"]
+            assert values["ramp_t0"] == run.tags["ramp_t0_s"]
+            if run.tags["parameter"] and not run.fit_from:
+                base = {"lspecimen": lr_params.MATERIAL_DEFAULTS}[run.tags["specimen"]]
+                assert values["material"][run.tags["parameter"]] == pytest.approx(
+                    run.tags["factor"] * base[run.tags["parameter"]], rel=1e-15)
+    for cal in full.calibrations.values():
+        values = lspecimen.options([*cal.args, "--out", "x", "--set", "ft=2e6", "--set", "Gt=40"])
+        assert values["specimen"] == "lpanel" and values["stop_fraction"] == 0
+
+
+def test_stop_options_are_data(full):
+    """Every run carries the defaults' stop options unless its group, block or variant says
+    otherwise; editing the defaults changes every such command (a YAML edit)."""
+    def option(run, name):
+        return run.args[run.args.index(name) + 1] if name in run.args else None
+    for run in full.runs.values():
+        assert option(run, "--stop-fraction") is not None and option(run, "--u-end") is not None
+    assert option(full.runs["yade/l15/v2.4/s1"], "--u-end") == "0.002"
+    assert option(full.runs["yade/l15/v1/elastic/s1"], "--u-end") == "0.001"      # group
+    assert option(full.runs["yade/small/l10/v2.4/dt0.8/s1"], "--u-end") == "0.0004"
+    assert option(full.runs["yade/panel/l15/v0.00025/fit/s2"], "--stop-fraction") == "0"
+    assert option(full.runs["yade/panel/l30/v0.00025/scaling1.3/s1"], "--u-end") == "0.00078"
+    study = st.load(FULL)
+    edited = copy.deepcopy(study)
+    edited["defaults"]["options"]["stop-fraction"] = 0.1
+    edited["defaults"]["options"]["crack-end"] = 1e-3      # the coming end rule: a YAML edit
+    plan = st.expand(edited)
+    run = plan.runs["yade/l15/v2.4/s1"]
+    assert option(run, "--stop-fraction") == "0.1" and option(run, "--crack-end") == "0.001"
+    assert option(plan.runs["yade/panel/l15/v0.00025/fit/s2"], "--stop-fraction") == "0"
+
+
+def test_remedy_group_is_planned_once_enabled(full):
+    study = st.load(FULL)
+    study["groups"]["remedy"]["enabled"] = True
+    plan = st.expand(study)
+    remedy = [plan.runs[i] for i in plan.groups["remedy"]]
+    assert len(remedy) == 6 * 3 * 3 + 2 * 3 * 4
+    new = [r for r in remedy if r.id not in full.runs]
+    assert len(new) == 6 * 3 * 2 + 2 * 3 * 4                  # "reference": the rate series
+    platen = plan.runs["yade/l15/v2.4/platen/s1"]
+    assert platen.args[platen.args.index("--platen") + 1] == "0.02" and platen.tags["remedy"] == "platen"
+    combined = plan.runs["yade/l15/v1/ezone-Gt1.5/s2"]
+    assert "--elastic-zone" in combined.args and "Gt=53.25" in combined.args
+    assert combined.tags["parameter"] == "Gt" and combined.tags["remedy"] == "elastic zone"
+
+
+def test_dependencies_between_runs(full):
+    cross = _runs(full, "crosscheck", engine="lattice_ref")
+    for run in cross:
+        if run.tags["rate_m_s"] >= 0.01:
+            source = full.runs[run.dt_from]
+            assert source.engine == "yade" and run.id == source.id.replace("yade/", "lattice_ref/", 1)
+            assert "--dt-safety" in source.args and "--dt-safety" not in run.args
+        else:
+            assert run.dt_from is None and run.tags["rate_m_s"] < 0.01     # static by its rate
+    fitted = [r for r in full.runs.values() if r.fit_from]
+    assert {r.id for r in fitted} == set(full.groups["winkler"]) | set(full.groups["winkler_size"])
+    assert all(r.fit_from == "winkler" and "ft=" not in " ".join(r.args) for r in fitted)
+    cal = full.calibrations["winkler"]
+    assert cal.settings["work_displacement"] == 0.45e-3 and cal.tags["l_min_m"] == 0.015
+    assert cal.E0 == pytest.approx(st.meso_modulus(25.85e9, 0.18))
+
+
+def test_runs_table_has_the_study_tags(full):
+    table = st.runs_table(full)
+    assert set(STUDY_TAGS) <= set(table.columns)
+    assert len(table) == sum(len(m) for m in full.groups.values())
+    assert not table.duplicated(["id", "group"]).any()
+    ref = table[(table["id"] == "yade/l15/v0.1/s2")]
+    assert set(ref["group"]) == {"rate_series", "parametric", "particle_size"}
+    assert (ref["variant"] == "reference").all() and (ref["factor"] == 1.0).all()
+
+
+def test_the_quick_study(quick):
+    """Inherits the full study's engines, variants and cross-check; coarse mesh, one seed; the
+    groups every finding needs; estimated well under 15 minutes on 2 cores."""
+    assert quick.paths == {"runs": "results/study-quick", "report": "results/verification-quick"}
+    assert {r.tags["seed"] for r in _runs(quick, "rate_series")} == {1}
+    assert {r.tags["l_min_m"] for r in _runs(quick, "rate_series")} == {0.03}
+    rates = {r.tags["rate_m_s"] for r in _runs(quick, "rate_series")}
+    assert rates == {0.25e-3, 0.1, 1.0, 2.4}
+    assert {r.engine for r in _runs(quick, "rate_series")} == {"yade", "lattice_ref"}
+    assert {r.tags["rate_m_s"] for r in _runs(quick, "elastic")} == {0.1, 1.0, 2.4}
+    sizes = {r.tags["l_min_m"] for r in _runs(quick, "particle_size")}
+    assert min(sizes) < 0.03 < max(sizes)
+    assert set(quick.groups) == {"rate_series", "parametric", "elastic", "ramp", "particle_size",
+                                 "crosscheck", "scaling_check", "winkler", "winkler_size"}
+    assert quick.calibrations["winkler"].tags["l_min_m"] == 0.03
+    assert st.estimate(quick)["core_h"].iloc[-1] < 0.6
+
+
+def test_estimate_table(full):
+    table = st.estimate(full)
+    assert list(table["group"]) == [*full.groups, "calibration/winkler", "total"]
+    assert table["runs"].iloc[-1] == len(full.runs) + full.calibrations["winkler"].settings["maxiter"]
+    assert table["core_h"].iloc[-1] == pytest.approx(table["core_h"].iloc[:-1].sum())
+    parametric = table.set_index("group").loc["parametric"]
+    assert parametric["reused"] == 18 and parametric["runs"] == 72
+    costly = st.costliest_runs(full, 3)
+    assert costly["core_h"].is_monotonic_decreasing
+
+
+def test_yaml_numbers_are_floats(tmp_path):
+    path = tmp_path / "s.yaml"
+    path.write_text("a: 1e-3\nb: 2.0e3\nc: 0.25e-3\nd: 2\ne: .5\nf: x1.5\n")
+    assert st.read_yaml(str(path)) == {"a": 1e-3, "b": 2000.0, "c": 0.25e-3, "d": 2, "e": 0.5,
+                                       "f": "x1.5"}
+
+
+@pytest.mark.parametrize("edit, message", [
+    (lambda s: s["groups"]["ramp"]["runs"][0].update(variant="t0 9 ms"), "unknown variant 't0 9 ms'"),
+    (lambda s: s["groups"]["ramp"]["runs"][0].update(rates=[1.0]), "unknown key 'rates'"),
+    (lambda s: s["groups"]["ramp"]["runs"][0].update(engine="oas"), "unknown engine 'oas'"),
+    (lambda s: s["groups"]["ramp"]["runs"][0].update(seed=1.5), "seed needs an integer"),
+    (lambda s: s["groups"]["ramp"]["runs"][0].update(rate=-1), "rate: needs a number > 0"),
+    (lambda s: s["groups"]["ramp"]["runs"][0].update(setup="cube"), "unknown setup 'cube'"),
+    (lambda s: s["groups"]["crosscheck"]["runs"][1].update(dt_safety=[0.3]),
+     "takes its dt from yade/small/l10/v2.4/elastic/dt0.3/s1"),
+    (lambda s: s["variants"]["fitted"].update(fit="nope"), "calibration 'nope'"),
+    (lambda s: s["groups"]["ramp"].update(options={"u-end": [1, 2]}), "option u-end"),
+    (lambda s: s["groups"]["rate_series"]["runs"].append(
+        {"engine": "yade", "rate": 2.4, "options": {"u-end": 1e-3}}), "planned twice"),
+])
+def test_malformed_study_names_the_place(edit, message):
+    study = st.load(FULL)
+    edit(study)
+    with pytest.raises(st.StudyError, match=message.replace("(", r"\(").replace(".", r"\.")):
+        st.expand(study)
+
+
+def test_command_line(capsys, tmp_path):
+    assert st.main(["--study", QUICK, "--count"]) == 0
+    assert capsys.readouterr().out.strip() == str(st.load_plan(QUICK).jobs)
+    assert st.main(["--estimate"]) == 0
+    out = capsys.readouterr().out
+    assert "total" in out and "core hours" in out and "lattice_ref/l15/v0.1/s1" in out
+    bad = tmp_path / "bad.csv"
+    bad.write_text("series,reference,rate_m_s\nx,y,1\n")
+    assert st.main(["--check-experiments", str(bad)]) == 2
+    err = capsys.readouterr().err
+    assert "column 'peak_force_N' is missing" in err and len(err.strip().splitlines()) == 1

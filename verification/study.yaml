@@ -1,0 +1,150 @@
+# The verification study of `make verify` (verification/Snakefile, expanded by verification/study.py):
+# the numerical study of Květoň & Eliáš, sections 3.1-3.5 (../shared/paper/), on the dynamic L-specimen,
+# with both engines, the engine cross-check, and Winkler's quasi-static L-panel (calibrated, then predicted).
+#
+# Everything that defines the study is here: rates, parameters, seeds, mesh sizes, which engine runs what,
+# the stop options of every run. A run is one point of a block's product over its list-valued axes
+# (engine, setup, l_min, rate, variant, dt_safety, seed); its id is built from them, e.g.
+#   yade/l15/v2.4/s1            the paper's L, l_min 15 mm, 2.4 m/s, seed 1, reference
+#   yade/l15/v2.4/ft1.5/s1      the same with ft x 1.5
+#   lattice_ref/l15/v0.00025/s2 the quasi-static rate, seed 2
+#   yade/panel/l15/v0.00025/fit/s2   Winkler's panel with the calibrated ft and Gt
+# A run named by several groups is planned once (one id, one results folder <paths.runs>/<id>); each group
+# lists its members. Editing a value reruns only the runs whose command line it changes (and what reads them).
+#
+# Numbers: SI units (m, s, Pa, J/m^2). Write floats with a dot or an exponent, either works (1e-3, 2.0e-3).
+
+study: full
+title: "Květoň & Eliáš, sections 3.1-3.5: the full study"
+
+paths:
+  runs: results/study              # one results folder per run: <runs>/<id>; logs in <runs>/_logs
+  report: results/verification     # tables/*.csv, figures/*.png, report.md
+
+engines:
+  yade:
+    # plain Python imports YADE as a library: the same results as `yade -n -x`, without its TCP servers
+    command: [/usr/bin/python3, yade_scripts/lspecimen.py]
+    accept_exit: [0, 3]            # 3: diverged; results kept with "complete": false (the report marks them)
+  lattice_ref:
+    command: [/usr/bin/python3, -m, lattice_ref, run]
+    accept_exit: [0, 1]            # 1: stopped early; results kept with "complete": false
+
+# Specimen + material settings (--set) shared by runs; the name is the id's second part ("paper" is left out).
+setups:
+  paper: {specimen: lspecimen}                              # the paper's L (section 3.1), the paper's material
+  small: {specimen: lspecimen, set: {scale: 0.4}}           # the cross-check's 0.2 m L
+  panel: {specimen: lpanel, set: {E: 25.85e9, nu: 0.18}}    # Winkler's panel: 100 mm thick, bottom edge fixed
+
+defaults:
+  setup: paper
+  l_min: 0.015
+  seed: 1
+  # The stop options of every run (--NAME VALUE; null: not passed, the engine's default; true: a bare flag).
+  # Groups, blocks and variants override them, in that order.
+  options:
+    u-end: 2.0e-3                  # end load-point displacement
+    stop-fraction: 0.05            # post-peak stop (lattice_ref.stopping), 0 = off
+    # crack-end: null              # placeholder: the coming end rule (cracking has ended: dissipation rate
+    #                              # small over a window); set its options here once the engines have it
+
+# Named variants of a case. parameter/factor: --set parameter = factor x the setup's value (the paper's
+# default where the setup does not set it; "E x1.5" is E0 x 1.5 at fixed nu). set: absolute --set values.
+# elastic: --elastic. ramp_t0: --ramp-t0 (s). options: engine options. id: the id part (none: reference).
+variants:
+  reference: {}
+  E x1.5: {id: E1.5, parameter: E, factor: 1.5}
+  ft x1.5: {id: ft1.5, parameter: ft, factor: 1.5}
+  Gt x1.5: {id: Gt1.5, parameter: Gt, factor: 1.5}
+  rho x1.5: {id: rho1.5, parameter: rho, factor: 1.5}
+  elastic: {id: elastic, elastic: true}
+  # Eq. (8): the time to the peak is about 0.1 ms at 2.4 m/s; t0 from a fifth of it to all of it
+  t0 0.02 ms: {id: t0-0.02ms, ramp_t0: 2.0e-5}
+  t0 0.05 ms: {id: t0-0.05ms, ramp_t0: 5.0e-5}
+  t0 0.1 ms: {id: t0-0.1ms, ramp_t0: 1.0e-4}
+  # Winkler's panel with the fitted ft and Gt (read from the calibration's output when the run starts)
+  fitted: {id: fit, fit: winkler}
+  # the exact scaling of the quasi-static response, checked once on a small case: (ft, Gt) and
+  # (1.3 ft, 1.69 Gt) give F_b(u) = 1.3 F_a(u / 1.3); b runs 1.3 times as far
+  scaling 1: {id: scaling1, set: {ft: 2.4e6, Gt: 40.0}, options: {u-end: 0.6e-3}}
+  scaling 1.3: {id: scaling1.3, set: {ft: 3.12e6, Gt: 67.6}, options: {u-end: 0.78e-3}}
+  # remedies of the loading-area cracking (options the engines will get; group remedy is off until then)
+  platen: {id: platen, remedy: platen, options: {platen: "0.02"}}
+  elastic zone: {id: ezone, remedy: elastic zone, options: {elastic-zone: 0.05}}
+  platen + ft x1.5: {id: platen-ft1.5, remedy: platen, parameter: ft, factor: 1.5, options: {platen: "0.02"}}
+  platen + Gt x1.5: {id: platen-Gt1.5, remedy: platen, parameter: Gt, factor: 1.5, options: {platen: "0.02"}}
+  elastic zone + ft x1.5: {id: ezone-ft1.5, remedy: elastic zone, parameter: ft, factor: 1.5, options: {elastic-zone: 0.05}}
+  elastic zone + Gt x1.5: {id: ezone-Gt1.5, remedy: elastic zone, parameter: Gt, factor: 1.5, options: {elastic-zone: 0.05}}
+
+rates: &rates [0.25e-3, 0.1, 0.35, 0.74, 1.0, 2.4]   # the paper's (section 3.1); 0.25 mm/s is quasi-static
+
+# Groups: the tables and findings select runs by group (verification/tables.py). enabled: false plans nothing.
+groups:
+  rate_series:                     # 1. Figs. 2, 5, 6
+    runs:
+      - {engine: yade, rate: *rates, seed: [1, 2, 3, 4, 5]}     # YADE < 0.01 m/s: mass-scaled (automatic)
+      - {engine: lattice_ref, rate: *rates, seed: [1, 2, 3]}    # lattice_ref < 0.01 m/s: static (automatic)
+  parametric:                      # 2. section 3.2, Fig. 3; the reference is the rate series (same runs)
+    runs:
+      - {engine: yade, rate: *rates, seed: [1, 2, 3], variant: [reference, E x1.5, ft x1.5, Gt x1.5, rho x1.5]}
+  elastic:                         # 3. section 3.2, Figs. 4, 6: the first peak of the elastic response
+    options: {u-end: 1.0e-3}       # the first peak is well before 1 mm; an elastic run never stops earlier
+    runs:
+      - {engine: yade, rate: [0.1, 1.0, 2.4], seed: [1, 2, 3], variant: elastic}
+      - {engine: lattice_ref, rate: [0.1, 1.0, 2.4], seed: [1], variant: elastic}
+  ramp:                            # 4. Eq. (8), Fig. 7 upper
+    runs:
+      - {engine: yade, rate: 2.4, seed: [1, 2, 3], variant: [t0 0.02 ms, t0 0.05 ms, t0 0.1 ms]}
+  particle_size:                   # 5. Fig. 7 lower (15 mm: the rate series' runs)
+    runs:
+      - {engine: yade, rate: [0.1, 2.4], seed: [1, 2, 3], l_min: [0.0075, 0.015, 0.03]}
+  crosscheck:                      # 6. the engine cross-check (was verification/crosscheck.py)
+    options: {u-end: 4.0e-4}
+    runs:
+      - {engine: yade, setup: small, l_min: 0.01, rate: 2.4, variant: [elastic, reference],
+         dt_safety: [0.8, 0.4, 0.2]}
+      - {engine: lattice_ref, setup: small, l_min: 0.01, rate: 2.4, variant: [elastic, reference],
+         dt_safety: [0.8, 0.4, 0.2], dt_from: yade}          # lattice_ref is given the YADE run's dt
+      # quasi-static: YADE mass-scaled against lattice_ref's static solution on the same small L
+      # (both by the rate, < 0.01 m/s: lattice_ref solves statically, YADE scales the masses)
+      - {engine: [yade, lattice_ref], setup: small, l_min: 0.01, rate: 2.5e-4}
+  scaling_check:                   # 7. F_lambda(u) = lambda F_1(u / lambda), once, on a small case
+    options: {stop-fraction: 0}
+    runs:
+      - {engine: [yade, lattice_ref], setup: panel, l_min: 0.03, rate: 0.25e-3,
+         variant: [scaling 1, scaling 1.3]}
+  winkler:                         # 7. predictions with the fitted values: other seeds
+    options: {u-end: 1.1e-3, stop-fraction: 0}      # the experiment's curve ends at 1 mm
+    runs:
+      - {engine: yade, setup: panel, rate: 0.25e-3, seed: [2, 3, 4, 5], variant: fitted}
+  winkler_size:                    # 7. ... and other particle sizes (seed 1; 15 mm is the fit's own case)
+    options: {u-end: 1.1e-3, stop-fraction: 0}
+    runs:
+      - {engine: yade, setup: panel, rate: 0.25e-3, seed: 1, l_min: [0.01, 0.015, 0.02], variant: fitted}
+  remedy:                          # 8. remedies of the loading-area cracking: off until the engines have
+    enabled: false                 #    --platen and --elastic-zone (then: enabled: true)
+    runs:
+      - {engine: yade, rate: *rates, seed: [1, 2, 3], variant: [reference, platen, elastic zone]}
+      - {engine: yade, rate: [1.0, 2.4], seed: [1, 2, 3],
+         variant: [platen + ft x1.5, platen + Gt x1.5, elastic zone + ft x1.5, elastic zone + Gt x1.5]}
+
+# 7. Identification of ft and Gt on Winkler's curve (verification/calibration.py): the peak load and the
+# work of the load up to work_displacement. The facet law is positively homogeneous of degree one under
+# (ft, Gt) -> (lambda ft, lambda^2 Gt), so one run per brittleness l_t = 2 E0 Gt / ft^2 gives the whole ray:
+# the search is over l_t alone (runs at ft0), lambda is fitted per run.
+calibrations:
+  winkler:
+    engine: yade                   # mass-scaled quasi-static (why: verification/calibration.py)
+    setup: panel
+    l_min: 0.015
+    seed: 1
+    rate: 0.25e-3
+    options: {u-end: 0.6e-3, stop-fraction: 0}   # W_1 is needed up to work_displacement / lambda
+    ft0: 1.2e6                     # the runs' tensile strength; the fitted ft is lambda ft0 (the quick
+                                   # study's fit: ft 1.5 MPa; lambda > 1 keeps the runs short)
+    l_t_bounds: [0.15, 3.0]        # m, the brittleness searched (snap-back below about 0.1 m at 15 mm)
+    lambda_bounds: [0.75, 4.0]     # 0.75: u-end 0.6 mm covers work_displacement / lambda
+    xatol: 0.02                    # on ln l_t (2 %)
+    maxiter: 12
+    work_displacement: 0.45e-3
+    experiment: winkler-series-A
