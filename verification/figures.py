@@ -206,3 +206,67 @@ def damaged_facet_count(table: pd.DataFrame, path: str) -> None:
         ax.legend(fontsize=6)
     axes[0][0].set_ylabel(f"facets with damage > {DAMAGE_THRESHOLD}")
     _save(fig, path)
+
+
+def elastic_vs_inelastic(table: pd.DataFrame, path: str) -> None:
+    """Paper Fig. 4: load force against displacement of the elastic runs (group "elastic") and
+    the damage runs (rate series, reference) at the same rates, a panel per rate (columns) and
+    engine (rows), each the seeds' mean with the min-max band."""
+    elastic = select(table, "elastic", elastic=True)
+    damage = select(table, "rate_series", reference=True)
+    rates = sorted(elastic["rate_m_s"].unique())
+    engines = [e for e in ENGINES if e in set(elastic["engine"])]
+    fig, axes = _panels(len(rates), rows=max(len(engines), 1), size=(3.6, 3.2))
+    for row, engine in zip(axes, engines):
+        for ax, rate in zip(row, rates):
+            for label, runs, style in (("damage", damage, "-"), ("elastic", elastic, "--")):
+                hit = runs[(runs["engine"] == engine) & np.isclose(runs["rate_m_s"], rate)]
+                if not hit.empty:
+                    _band(ax, list(hit["folder"]), label, ls=style, **STYLE.get(engine, {}))
+            ax.set_title(f"{engine} {rate:g} m/s", fontsize=9)
+            ax.set_xlabel("displacement [mm]")
+            ax.legend(fontsize=7)
+        row[0].set_ylabel("load force [kN]")
+    _save(fig, path)
+
+
+def calibration_fit(evaluations: pd.DataFrame, curve: pd.DataFrame, fit: dict, path: str) -> None:
+    """The calibration (verification/calibration.py): left, the experiment's curve and each
+    evaluation's response scaled to its fitted lambda, lambda F_1(u / lambda), the best one
+    bold; right, the objective against the brittleness l_t searched."""
+    fig, (ax, ax_o) = plt.subplots(1, 2, figsize=(11, 4.3))
+    ax.plot(1e3 * curve["displacement_m"], 1e-3 * curve["force_N"], "k.-", lw=1, label="experiment")
+    for _, e in evaluations[evaluations["feasible"].astype(bool)].iterrows():
+        r = read_results(e["folder"])["response"]
+        best = int(e["k"]) == int(fit["evaluation"])
+        ax.plot(1e3 * e["lambda"] * r["displacement_m"], 1e-3 * e["lambda"] * r["force_N"],
+                lw=2 if best else 0.7, alpha=1 if best else 0.5,
+                label=(f"fit: ft {fit['ft'] / 1e6:.3g} MPa, Gt {fit['Gt']:.3g} J/m2" if best
+                       else None))
+    ax.axvline(1e3 * fit["targets"]["work_displacement_m"], color="0.5", ls=":", lw=1)
+    ax.set_xlabel("displacement [mm]")
+    ax.set_ylabel("load force [kN]")
+    ax.legend(fontsize=8)
+    ok = evaluations[evaluations["feasible"].astype(bool)].sort_values("l_t_m")
+    ax_o.semilogy(ok["l_t_m"], ok["objective"].clip(lower=1e-12), "o-")
+    ax_o.set_xscale("log")
+    ax_o.set_xlabel("brittleness l_t = 2 E0 Gt / ft^2 [m]")
+    ax_o.set_ylabel("objective (sum of squared relative residuals)")
+    _save(fig, path)
+
+
+def scaling_check(pairs, path: str) -> None:
+    """The scaling F_b(u) = lambda F_a(u / lambda): for each (engine, run a, run b, lambda) in
+    ``pairs``, run b against run a scaled."""
+    fig, axes = _panels(len(pairs), size=(5, 3.8))
+    for ax, (engine, a, b, lam) in zip(axes[0], pairs):
+        ra, rb = read_results(a)["response"], read_results(b)["response"]
+        ax.plot(1e3 * ra["displacement_m"], 1e-3 * ra["force_N"], color="0.6", lw=1, label="a: (ft, Gt)")
+        ax.plot(1e3 * rb["displacement_m"], 1e-3 * rb["force_N"], lw=2, label=f"b: ({lam:g} ft, {lam ** 2:g} Gt)")
+        ax.plot(1e3 * lam * ra["displacement_m"], 1e-3 * lam * ra["force_N"], "k--", lw=1,
+                label=f"{lam:g} F_a(u / {lam:g})")
+        ax.set_title(engine, fontsize=9)
+        ax.set_xlabel("displacement [mm]")
+        ax.set_ylabel("load force [kN]")
+        ax.legend(fontsize=7)
+    _save(fig, path)

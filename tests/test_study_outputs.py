@@ -1,0 +1,155 @@
+"""Checks of the quick study's outputs (make verify-quick runs the workflow, then these: pytest -m
+study). Every planned table and figure exists; every finding was evaluated (a NOT COMPARABLE only
+for lack of experimental data, never for lack of runs); the numbers in report.md equal those
+recomputed here, independently, from the results folders."""
+import json
+import os
+
+import numpy as np
+import pandas as pd
+import pytest
+
+from verification import outputs as outs
+from verification import study as st
+
+ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+pytestmark = pytest.mark.study
+
+
+@pytest.fixture(scope="module")
+def plan():
+    here = os.getcwd()
+    os.chdir(ROOT)                       # the study's paths are relative to the project's root
+    yield st.load_plan(st.QUICK_YAML)
+    os.chdir(here)
+
+
+@pytest.fixture(scope="module")
+def report(plan):
+    path = os.path.join(ROOT, outs.report_path(plan))
+    if not os.path.exists(path):
+        pytest.fail(f"{path} is missing: run `make verify-quick` first")
+    return open(path, encoding="utf-8").read()
+
+
+def _path(plan, p):
+    return os.path.join(ROOT, p)
+
+
+def md_table(report: str, heading: str) -> pd.DataFrame:
+    """The first pipe table after the line ``heading`` in report.md, as strings."""
+    lines = report.splitlines()
+    start = lines.index(heading)
+    rows = []
+    for line in lines[start + 1:]:
+        if line.startswith("|"):
+            rows.append([c.strip() for c in line.strip().strip("|").split("|")])
+        elif rows:
+            break
+    return pd.DataFrame(rows[2:], columns=rows[0])
+
+
+def g4(x: float) -> str:
+    return "n/a" if x is None or not np.isfinite(x) else f"{x:.4g}"
+
+
+def test_every_table_and_figure_exists(plan):
+    planned = outs.planned(plan)
+    assert {"peaks", "sensitivity", "findings", "winkler", "calibration", "crosscheck",
+            "fig3_sensitivity", "fig5_crack_patterns", "calibration_fit"} <= set(planned)
+    for name, o in planned.items():
+        path = _path(plan, o.path(plan.paths["report"]))
+        assert os.path.exists(path) and os.path.getsize(path) > 0, path
+        if o.kind == "table":
+            assert len(pd.read_csv(path)) > 0, path
+        else:
+            assert open(path, "rb").read(8) == b"\x89PNG\r\n\x1a\n", path
+    assert os.path.getsize(_path(plan, outs.measures_path(plan))) > 0
+
+
+def test_every_run_was_done_and_every_finding_evaluated(plan, report):
+    summary = pd.read_csv(_path(plan, outs.OUTPUTS["summary"].path(plan.paths["report"])))
+    assert (summary["missing"] == 0).all() and (summary["done"] == summary["planned"]).all()
+    findings = pd.read_csv(_path(plan, outs.OUTPUTS["findings"].path(plan.paths["report"])),
+                           keep_default_na=False)
+    assert set(findings["engine"]) == {"yade", "lattice_ref"}
+    assert set(findings["status"]) <= {"PASS", "FAIL", "NOT COMPARABLE"}
+    not_comparable = findings["status"] == "NOT COMPARABLE"
+    lacking = findings[not_comparable & (findings["missing"] == "runs")]
+    assert lacking.empty, lacking[["finding", "engine", "evidence"]].to_string()
+    assert set(findings.loc[not_comparable, "missing"]) <= {"experimental data", "not planned"}
+    # every finding is evaluated by an engine, unless it lacks experimental data
+    for name, g in findings.groupby("finding"):
+        assert (g["status"] != "NOT COMPARABLE").any() or (g["missing"] == "experimental data").all(), name
+    # not planned: the engine has no runs in any group of the finding (the parametric study: YADE)
+    for _, f in findings[findings["missing"] == "not planned"].iterrows():
+        assert f["engine"] == "lattice_ref", f.to_dict()
+    for _, f in findings.iterrows():
+        assert f"### {f['finding']} (" in report and f"**{f['engine']}: {f['status']}**" in report
+    # an incomplete run is named in the report, and only those are
+    incomplete = {r.id for r in plan.runs.values()
+                  if json.load(open(_path(plan, os.path.join(r.folder, "run.json"))))["complete"] is False}
+    line = [x for x in report.splitlines() if x.startswith("Incomplete runs")]
+    assert set(line[0].split(": ", 1)[1].split()) == incomplete if incomplete else not line
+
+
+def _peak(folder: str) -> tuple[float, float]:
+    r = pd.read_csv(os.path.join(folder, "response.csv"))
+    k = int(np.argmax(r["force_N"].to_numpy()))
+    return float(r["force_N"].iloc[k]), float(r["displacement_m"].iloc[k])
+
+
+def test_peak_per_rate_and_engine_equals_the_response(plan, report):
+    table = md_table(report, "### " + outs.OUTPUTS["peaks"].title)
+    checked = 0
+    for _, row in table.iterrows():
+        engine, rate = row["engine"], float(row["rate_m_s"])
+        runs = [r for r in (plan.runs[i] for i in plan.groups["rate_series"])
+                if r.engine == engine and np.isclose(r.tags["rate_m_s"], rate)]
+        peaks = [_peak(_path(plan, r.folder)) for r in runs]
+        assert row["peak_N_mean"] == g4(np.mean([p for p, _ in peaks])), (engine, rate)
+        assert row["disp_at_peak_m_mean"] == g4(np.mean([u for _, u in peaks])), (engine, rate)
+        assert int(row["peak_N_n"]) == len(runs)
+        checked += 1
+    assert checked == 8
+
+
+def test_a_sensitivity_value_equals_the_responses(plan, report):
+    table = md_table(report, "### " + outs.OUTPUTS["sensitivity"].title)
+    for parameter, rate in (("E", 2.4), ("rho", 1.0), ("ft", 0.00025)):
+        row = table[(table["parameter"] == parameter) & (table["rate_m_s"] == g4(rate))
+                    & (table["engine"] == "yade")].iloc[0]
+        runs = [plan.runs[i] for i in plan.groups["parametric"]
+                if plan.runs[i].engine == "yade" and plan.runs[i].tags["rate_m_s"] == rate]
+        ref = [r for r in runs if r.tags["variant"] == "reference"][0]
+        var = [r for r in runs if r.tags["parameter"] == parameter][0]
+        change = 100 * (_peak(_path(plan, var.folder))[0] / _peak(_path(plan, ref.folder))[0] - 1)
+        assert row["change_pct_mean"] == g4(change), (parameter, rate)
+
+
+def test_winkler_fitted_values_equal_the_calibration(plan, report):
+    """The report's ft and Gt are those of calibration.json, and refitting lambda on the best
+    evaluation's response (the experiment's targets, recomputed) gives them again."""
+    from verification.calibration import fit_lambda, targets_from_experiment
+    from verification.experiments import WINKLER_SERIES, read_experiments, read_winkler
+    cal = plan.calibrations["winkler"]
+    fit = json.load(open(_path(plan, os.path.join(cal.folder, "calibration.json"))))
+    table = md_table(report, "### " + outs.OUTPUTS["calibration"].title)
+    row = table[table["row"] == "fit"].iloc[0]
+    assert row["ft_Pa"] == g4(fit["ft"]) and row["Gt_J_m2"] == g4(fit["Gt"])
+    targets = targets_from_experiment(read_experiments(), read_winkler()["curve"], WINKLER_SERIES,
+                                      cal.settings["work_displacement"])
+    best = fit["evaluations"][fit["evaluation"] - 1]
+    response = pd.read_csv(os.path.join(_path(plan, best["folder"]), "response.csv"))
+    again = fit_lambda(response, targets, cal.settings["lambda_bounds"])
+    assert again["lambda"] * fit["ft0"] == pytest.approx(fit["ft"], rel=1e-6)
+    assert again["lambda"] ** 2 * best["Gt0_J_m2"] == pytest.approx(fit["Gt"], rel=1e-6)
+    # the predictions ran with these values
+    for rid in plan.groups["winkler"] + plan.groups["winkler_size"]:
+        material = json.load(open(_path(plan, os.path.join(plan.runs[rid].folder, "run.json"))))["material"]
+        assert material["ft"] == fit["ft"] and material["Gt"] == fit["Gt"], rid
+    winkler = md_table(report, "### " + outs.OUTPUTS["winkler"].title)
+    peak = winkler[(winkler["measure"] == "peak_force_N") & winkler["case"].str.startswith("prediction")]
+    seeds = [_peak(_path(plan, plan.runs[i].folder))[0] for i in plan.groups["winkler"]]
+    assert peak["model_mean"].iloc[0] == g4(np.mean(seeds))
+    assert peak["experiment"].iloc[0] == g4(targets["peak_N"])

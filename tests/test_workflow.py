@@ -1,0 +1,184 @@
+"""The workflow (verification/Snakefile, runner, profiles, Makefile targets) without the real
+simulations: the SLURM profile's dry run plans the full study, the quick study's dry run, a
+finished run is reused and a changed parameter reruns only its runs (a fake engine), the
+runner's exit-status rules, and make verify refusing a malformed EXPERIMENTS file."""
+import json
+import os
+import re
+import shutil
+import subprocess
+import sys
+import textwrap
+
+import pytest
+
+from verification import outputs, runner
+from verification import study as st
+
+ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+SNAKEFILE = os.path.join(ROOT, "verification", "Snakefile")
+SNAKEMAKE = shutil.which("snakemake")
+needs_snakemake = pytest.mark.skipif(SNAKEMAKE is None, reason="snakemake is not installed")
+
+
+def _snakemake(*args, cwd=ROOT, env=None, timeout=300):
+    env = {**os.environ, "PYTHONPATH": ROOT, **(env or {})}
+    return subprocess.run([SNAKEMAKE, "-s", SNAKEFILE, *args], cwd=cwd, capture_output=True,
+                          text=True, timeout=timeout, env=env)
+
+
+def _job_count(output: str) -> int:
+    return int(re.search(r"^total\s+(\d+)", output, re.M).group(1))
+
+
+def _planned_jobs(plan) -> int:
+    """Simulations + calibrations + measures + the planned tables and figures + report + all."""
+    return plan.jobs + 1 + len(outputs.planned(plan)) + 1 + 1
+
+
+@needs_snakemake
+def test_slurm_profile_dry_run_plans_the_full_study(tmp_path):
+    profile = os.path.join(ROOT, "verification", "profiles", "slurm")
+    plan = st.load_plan(os.path.join(ROOT, st.STUDY_YAML))
+    proc = _snakemake("--profile", profile, "--dry-run", "--quiet", "--directory", str(tmp_path),
+                      "--config", f"study={os.path.join(ROOT, st.STUDY_YAML)}",
+                      env={"VERIFY_SLURM_ACCOUNT": "acct", "VERIFY_SLURM_PARTITION": "part"})
+    assert proc.returncode == 0, proc.stderr + proc.stdout
+    out = proc.stdout + proc.stderr
+    assert _job_count(out) == _planned_jobs(plan) == len(plan.runs) + 1 + 26
+    for run in ("run_yade_l15_v2_4_s1", "run_lattice_ref_l15_v0_00025_s3",
+                "run_calibration_winkler", "table_findings", "figure_fig3_sensitivity"):
+        assert re.search(rf"^{run}\s+1\s", out, re.M), run
+
+
+@needs_snakemake
+def test_quick_study_dry_run(tmp_path):
+    quick = os.path.join(ROOT, st.QUICK_YAML)
+    proc = _snakemake("--cores", "2", "--dry-run", "--quiet", "--directory", str(tmp_path),
+                      "--config", f"study={quick}")
+    assert proc.returncode == 0, proc.stderr + proc.stdout
+    assert _job_count(proc.stdout + proc.stderr) == _planned_jobs(st.load_plan(quick))
+
+
+FAKE_ENGINE = """
+import json, os, sys
+args = sys.argv[1:]
+out = args[args.index("--out") + 1]
+os.makedirs(out)
+json.dump({"engine": "fake", "args": args, "dt_s": 1e-6, "complete": True},
+          open(os.path.join(out, "run.json"), "w"))
+"""
+
+FAKE_STUDY = """
+study: fake
+paths: {{runs: {root}/runs, report: {root}/report}}
+engines:
+  yade: {{command: [/usr/bin/python3, {engine}], accept_exit: [0, 3]}}
+  lattice_ref: {{command: [/usr/bin/python3, {engine}], accept_exit: [0, 1]}}
+setups: {{paper: {{specimen: lspecimen}}}}
+defaults: {{l_min: 0.015, options: {{u-end: 2.0e-3, stop-fraction: 0.05}}}}
+variants:
+  reference: {{}}
+  ft x1.5: {{id: ft1.5, parameter: ft, factor: {factor}}}
+groups:
+  rate_series: {{runs: [{{engine: yade, rate: [0.1, 2.4]}}]}}
+  parametric: {{runs: [{{engine: yade, rate: [0.1, 2.4], variant: [reference, ft x1.5]}}]}}
+  crosscheck: {{runs: [{{engine: lattice_ref, rate: 2.4, dt_from: yade}}]}}
+"""
+
+
+@needs_snakemake
+def test_finished_runs_are_reused_and_a_changed_parameter_reruns_only_its_runs(tmp_path):
+    engine = tmp_path / "fake_engine.py"
+    engine.write_text(FAKE_ENGINE)
+    study = tmp_path / "study.yaml"
+
+    def write(factor):
+        study.write_text(FAKE_STUDY.format(root=tmp_path, engine=engine, factor=factor))
+        return st.load_plan(str(study))
+
+    plan = write(1.5)
+    targets = [r.folder for r in plan.runs.values()]
+    assert len(targets) == 5
+    config = ("--config", f"study={study}")                      # last: it takes every word
+    args = ("--cores", "2", "--directory", str(tmp_path), *targets)
+    first = _snakemake(*args, *config)
+    assert first.returncode == 0, first.stderr
+    lattice = json.load(open(os.path.join(plan.runs["lattice_ref/l15/v2.4/s1"].folder, "run.json")))
+    assert lattice["args"][-2:] == ["--dt", "1e-06"]           # dt of the YADE run of the case
+    again = _snakemake(*args, *config)
+    assert again.returncode == 0 and "Nothing to be done" in again.stdout + again.stderr
+    write(1.6)                                                  # ft x1.6: two runs change
+    dry = _snakemake(*args, "--dry-run", "--quiet", *config)
+    assert dry.returncode == 0, dry.stderr
+    out = dry.stdout + dry.stderr
+    assert _job_count(out) == 2
+    assert re.search(r"^run_yade_l15_v0_1_ft1_5_s1\s+1", out, re.M)
+    assert re.search(r"^run_yade_l15_v2_4_ft1_5_s1\s+1", out, re.M)
+
+
+def _fake_run(tmp_path, complete, name="res"):
+    out = tmp_path / name
+    out.mkdir()
+    (out / "run.json").write_text(json.dumps({"complete": complete, "stop_reason": "why"}))
+    return str(out)
+
+
+def test_runner_exit_rules(tmp_path):
+    assert runner.judge(0, _fake_run(tmp_path, True, "a"), {0, 1})[0] == 0
+    assert runner.judge(0, str(tmp_path / "none"), {0, 1})[0] == 1       # exit 0, nothing written
+    status, message = runner.judge(1, _fake_run(tmp_path, False, "b"), {0, 1})
+    assert status == 0 and "incomplete" in message
+    assert runner.judge(3, _fake_run(tmp_path, False, "c"), {0, 3})[0] == 0
+    assert runner.judge(3, _fake_run(tmp_path, False, "d"), {0, 1})[0] == 3   # not lattice_ref's
+    assert runner.judge(1, str(tmp_path / "none"), {0, 1})[0] == 1      # a crash (traceback, 1)
+    assert runner.judge(1, _fake_run(tmp_path, True, "e"), {0, 1})[0] == 1
+    status, message = runner.judge(2, str(tmp_path / "none"), {0, 1})
+    assert status == 2 and "study" in message
+    assert runner.judge(143, _fake_run(tmp_path, False, "f"), {0, 1})[0] == 143   # a signal
+
+
+def test_runner_resolves_what_a_run_depends_on(tmp_path):
+    source = _fake_run(tmp_path, True, "yade")
+    json.dump({"complete": True, "dt_s": 1.25e-7}, open(os.path.join(source, "run.json"), "w"))
+    cal = tmp_path / "cal"
+    cal.mkdir()
+    (cal / "calibration.json").write_text(json.dumps({"ft": 2.75e6, "Gt": 61.5}))
+    cmd = runner.resolved_command(["eng", "--rate", "1"], "out", source, str(cal))
+    assert cmd == ["eng", "--rate", "1", "--out", "out", "--dt", "1.25e-07",
+                   "--set", "ft=2750000.0", "--set", "Gt=61.5"]
+
+
+@pytest.mark.parametrize("code, complete, expected", [(0, True, 0), (3, False, 0), (2, None, 2),
+                                                      (5, None, 5)])
+def test_runner_end_to_end(tmp_path, code, complete, expected):
+    script = tmp_path / "engine.py"
+    script.write_text(textwrap.dedent(f"""
+        import json, os, sys
+        out = sys.argv[sys.argv.index("--out") + 1]
+        assert os.environ["OMP_NUM_THREADS"] == "1" and os.environ["NUMBA_NUM_THREADS"] == "1"
+        if {complete!r} is not None:
+            os.makedirs(out)
+            json.dump({{"complete": {complete!r}}}, open(os.path.join(out, "run.json"), "w"))
+        sys.exit({code})
+    """))
+    out = str(tmp_path / "res")
+    proc = subprocess.run([sys.executable, "-m", "verification.runner", "--out", out, "--accept",
+                           "0,3", "--", sys.executable, str(script)], cwd=ROOT,
+                          capture_output=True, text=True, timeout=60)
+    assert proc.returncode == expected, proc.stderr
+
+
+@pytest.mark.parametrize("content, message", [
+    ("series,reference,rate_m_s\nx,y,1\n", "column 'peak_force_N' is missing"),
+    ("series,reference,rate_m_s,peak_force_N,peak_force_std_N,n_specimens,disp_at_peak_m,"
+     "how_obtained,note\nozbolt2015,lab,abc,1000,,,,table,\n", "column 'rate_m_s', line 2"),
+])
+def test_make_verify_refuses_a_malformed_experiments_file(tmp_path, content, message):
+    bad = tmp_path / "bad.csv"
+    bad.write_text(content)
+    proc = subprocess.run(["make", "-s", "-C", ROOT, "verify", f"EXPERIMENTS={bad}"],
+                          capture_output=True, text=True, timeout=120)
+    assert proc.returncode == 2, proc.stdout + proc.stderr
+    assert message in proc.stderr and str(bad) in proc.stderr
+    assert "Building DAG" not in proc.stdout + proc.stderr        # nothing planned, nothing run
