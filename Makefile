@@ -2,11 +2,17 @@
 PYTHON := /usr/bin/python3
 YADE   := /usr/bin/yade
 DEB_PACKAGES := yade python3-numpy python3-scipy python3-pandas python3-matplotlib \
-                python3-pytest python3-numba python3-vtk9 python3-tqdm
+                python3-pytest python3-numba python3-vtk9 python3-tqdm python3-yaml snakemake
 # a fresh folder per run: results are never overwritten (make run OUT=DIR to choose)
 OUT ?= results/lspecimen_$(shell date +%Y%m%d-%H%M%S)
+# make verify: the study (verification/study.yaml) on all local cores, one core per simulation;
+# EXPERIMENTS=path.csv merges a user's experiments (verification/experiments.py)
+CORES ?= $(shell nproc)
+EXPERIMENTS ?=
+SNAKEMAKE := snakemake -s verification/Snakefile --cores $(CORES) --keep-going --rerun-incomplete
+VERIFY_CONFIG = $(if $(EXPERIMENTS),experiments=$(abspath $(EXPERIMENTS)))
 
-.PHONY: setup test run bench verify clean
+.PHONY: setup test run bench verify verify-quick verify-experiments clean
 
 # Idempotent and quiet when everything is present: only missing packages are installed.
 setup:
@@ -26,8 +32,19 @@ run: setup
 bench: setup
 	$(PYTHON) -m benchmarks
 
-verify: setup
-	$(PYTHON) -m verification
+# a malformed EXPERIMENTS file stops here, before any run, naming its column (exit 2)
+verify-experiments:
+	@$(if $(EXPERIMENTS),$(PYTHON) -m verification.study --check-experiments $(EXPERIMENTS) || exit 2,:)
+
+verify: setup verify-experiments
+	$(SNAKEMAKE) $(if $(VERIFY_CONFIG),--config $(VERIFY_CONFIG))
+	@echo "report: results/verification/report.md"
+
+# the reduced study (under 15 minutes from nothing), then the checks of its outputs (pytest -m study)
+verify-quick: setup verify-experiments
+	$(SNAKEMAKE) --config study=verification/study-quick.yaml $(VERIFY_CONFIG)
+	$(PYTHON) -m pytest -m study $(PYTEST_ARGS)
+	@echo "report: results/verification-quick/report.md"
 
 clean:
 	rm -rf .pytest_cache build
