@@ -202,20 +202,23 @@ def test_runs_table_has_the_study_tags(full):
 
 
 def test_the_quick_study(quick):
-    """Inherits the full study's engines, variants and cross-check; coarse mesh, one seed; the
-    groups every finding needs; estimated well under 15 minutes on 2 cores."""
+    """Inherits the full study's engines, setups and variants; the paper's part on the small L
+    (scale 0.4, l_min 10 mm, where ft x 1.5 is within the law's range), one seed; the groups
+    every finding needs; estimated well under 15 minutes on 2 cores."""
     assert quick.paths == {"runs": "results/study-quick", "report": "results/verification-quick"}
     assert {r.tags["seed"] for r in _runs(quick, "rate_series")} == {1}
-    assert {r.tags["l_min_m"] for r in _runs(quick, "rate_series")} == {0.03}
+    assert {r.tags["l_min_m"] for r in _runs(quick, "rate_series")} == {0.01}
+    assert {r.tags["setup"] for r in _runs(quick, "parametric")} == {"small"}
+    assert "--set" in quick.runs["yade/small/l10/v2.4/ft1.5/s1"].args
     rates = {r.tags["rate_m_s"] for r in _runs(quick, "rate_series")}
     assert rates == {0.25e-3, 0.1, 1.0, 2.4}
     assert {r.engine for r in _runs(quick, "rate_series")} == {"yade", "lattice_ref"}
     assert {r.tags["rate_m_s"] for r in _runs(quick, "elastic")} == {0.1, 1.0, 2.4}
     sizes = {r.tags["l_min_m"] for r in _runs(quick, "particle_size")}
-    assert min(sizes) < 0.03 < max(sizes)
+    assert min(sizes) < 0.01 < max(sizes)
     assert set(quick.groups) == {"rate_series", "parametric", "elastic", "ramp", "particle_size",
                                  "crosscheck", "scaling_check", "winkler", "winkler_size"}
-    assert quick.calibrations["winkler"].tags["l_min_m"] == 0.03
+    assert quick.calibrations["winkler"].tags["l_min_m"] == 0.04
     assert st.estimate(quick)["core_h"].iloc[-1] < 0.6
 
 
