@@ -35,7 +35,7 @@ import pandas as pd
 import yaml
 
 from lattice_ref.params import MATERIAL_DEFAULTS
-from lattice_ref.runconfig import QUASI_STATIC_RATE, estimated_particles
+from lattice_ref.runconfig import QUASI_STATIC_RATE
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 STUDY_YAML = os.path.join("verification", "study.yaml")
@@ -452,33 +452,45 @@ def runs_table(plan: Plan) -> pd.DataFrame:
 
 
 # ---------------------------------------------------------------------------------------------
-# Cost model (core seconds per run), from timings on the project's 2-core machine (one core per
-# run, the other idle; noisy, +-30 %). YADE: seconds per explicit step and the time step at
-# three l_min on the paper's L (volume 0.009375 m^3), interpolated log-log in l_min; the step
-# cost scales with the specimen volume (particles), the step with sqrt(rho / E0); plus a start
-# (Python, YADE, numba JIT) and the mesh. lattice_ref: dynamic dt = 0.5 l_min / c_p (its rule
-# min(0.5 l_min / c_p, t_el / 10); t_el/10 is larger at these rates) at 0.2 s per step at 15 mm,
-# scaled with the particle count; static runs about 650 s at 15 mm, scaled likewise. Runs with
-# the post-peak stop usually end before u_end: the estimate is an upper bound for them.
+# Cost model (core seconds per run), from timings on the project's 2-core machine, one core per
+# run (2026-12-15, this branch; +-30 %, more where the other core is busy). Particles: N = 0.72
+# V / l_min^3 (2047 at 15 mm on the paper's L, 14868 at 7.5 mm, 3923 on the 100 mm panel).
+# YADE: seconds per explicit step against N (measured: 333 particles 1.86 ms, 2047 7.9 ms, the
+# panel's 3923 10.3 ms, 14868 85 ms), log-log interpolated; the step dt against l_min (1.2, 2.29,
+# 4.66 us at 7.5, 15, 30 mm), times sqrt(rho E0_paper / (rho_paper E0)); plus a start (Python,
+# YADE, the numba JIT, figures: 10 s) and the mesh (1.5 ms per particle). Quasi-static YADE runs
+# at 0.01 m/s (mass scaling). lattice_ref: dynamic dt = 0.5 l_min / c_p (its rule min(0.5 l_min /
+# c_p, t_el / 10); t_el / 10 is larger at these rates) at 1e-4 s per particle and step (0.2 s at
+# 15 mm, measured 0.196 s; 0.034 s at 30 mm); static about 650 s at 15 mm to 2 mm, in proportion
+# to N and to u_end / (2 mm x scale), at least half of it (measured: 111 s at 30 mm to 2 mm, 90 s
+# on the panel at 30 mm to 0.6 mm; the panel at 15 mm is much slower, about 45 min to 0.6 mm, so
+# Winkler's calibration runs YADE, 4.2 min per evaluation). Runs with the post-peak stop usually
+# end before u_end: the estimate is an upper bound for them.
 
 PAPER_VOLUME_M3 = 0.5 * 0.5 * 0.05 - 0.25 * 0.25 * 0.05
-YADE_STEP_S = {0.0075: 30e-3, 0.015: 3.4e-3, 0.03: 0.6e-3}      # s per step, paper's L
-YADE_DT_S = {0.0075: 1.4e-6, 0.015: 2.29e-6, 0.03: 4.8e-6}      # s, paper's material
+PARTICLES_PER_L3 = 0.72
+YADE_STEP_S = {333: 1.86e-3, 2047: 7.9e-3, 3923: 10.3e-3, 14868: 85e-3}   # N -> s per step
+YADE_DT_S = {0.0075: 1.2e-6, 0.015: 2.29e-6, 0.03: 4.66e-6}             # l_min -> s, paper's material
 YADE_START_S = 10.0
-MESH_S_PER_PARTICLE = 2.5e-3
-LATTICE_STEP_S_PER_PARTICLE = 0.2 / estimated_particles(PAPER_VOLUME_M3, 0.015)
-LATTICE_STATIC_S_PER_PARTICLE = 650.0 / estimated_particles(PAPER_VOLUME_M3, 0.015)
+MESH_S_PER_PARTICLE = 1.5e-3
+LATTICE_STEP_S_PER_PARTICLE = 1.0e-4
+LATTICE_STATIC_S = 650.0                 # the paper's L at 15 mm (2047 particles) to 2 mm
+LATTICE_STATIC_MIN_FRACTION = 0.5
 LATTICE_START_S = 5.0
+# A results folder holds about 2.5 kB per particle (mesh, 20 damage snapshots, response, figures,
+# crack.vtp; measured 5.0 MB at 15 mm, 39 MB at 7.5 mm, 1.4 MB on the small L)
+RESULT_BYTES_PER_PARTICLE = 2.5e3
 PAPER_CP = math.sqrt(meso_modulus(MATERIAL_DEFAULTS["E"], MATERIAL_DEFAULTS["nu"])
                      / MATERIAL_DEFAULTS["rho"])
 
 
 def _loglog(table: dict, x: float) -> float:
+    """Piecewise linear in log-log through the table's points, extrapolated by the end pieces."""
     xs = sorted(table)
     lx = [math.log(v) for v in xs]
     ly = [math.log(table[v]) for v in xs]
     t = math.log(x)
-    i = 0 if t <= lx[1] else 1
+    i = max(0, min(len(xs) - 2, sum(1 for v in lx[1:-1] if t > v)))
     slope = (ly[i + 1] - ly[i]) / (lx[i + 1] - lx[i])
     return math.exp(ly[i] + slope * (t - lx[i]))
 
@@ -515,7 +527,8 @@ def _case_numbers(args: list, specimen_volume: float) -> dict:
     c_p = math.sqrt(meso_modulus(E, nu) / rho)
     return {"l_min": l_min, "rate": rate, "u_end": u_end, "ramp": ramp, "c_p": c_p,
             "static": rate < QUASI_STATIC_RATE or v.get("static") is True,
-            "particles": estimated_particles(specimen_volume, l_min),
+            "particles": PARTICLES_PER_L3 * specimen_volume / l_min ** 3,
+            "scale": float(sets.get("scale", 1.0)),
             "volume_ratio": specimen_volume / PAPER_VOLUME_M3, "t_end": v.get("t-end")}
 
 
@@ -536,13 +549,19 @@ def engine_cost_s(engine: str, args: list) -> float:
         v_run = QUASI_STATIC_RATE if n["rate"] < QUASI_STATIC_RATE else n["rate"]
         t_run = n["u_end"] / v_run + 0.5 * n["ramp"]
         dt = _loglog(YADE_DT_S, n["l_min"]) * PAPER_CP / n["c_p"]
-        step = _loglog(YADE_STEP_S, n["l_min"]) * n["volume_ratio"]
+        step = _loglog(YADE_STEP_S, n["particles"])
         return YADE_START_S + start + t_run / dt * step
     if n["static"]:
-        return LATTICE_START_S + start + LATTICE_STATIC_S_PER_PARTICLE * n["particles"]
+        travel = max(LATTICE_STATIC_MIN_FRACTION, n["u_end"] / (2e-3 * n["scale"]))
+        return LATTICE_START_S + start + LATTICE_STATIC_S * n["particles"] / 2047 * travel
     t_run = n["u_end"] / n["rate"] + 0.5 * n["ramp"]
     dt = 0.5 * n["l_min"] / n["c_p"]
     return LATTICE_START_S + start + t_run / dt * LATTICE_STEP_S_PER_PARTICLE * n["particles"]
+
+
+def result_bytes(args: list) -> float:
+    """Estimated size of a run's results folder."""
+    return RESULT_BYTES_PER_PARTICLE * _case_numbers(args, _specimen_volume(args))["particles"]
 
 
 def run_cost_s(run: Run, plan: Plan) -> float:
@@ -573,16 +592,20 @@ def estimate(plan: Plan) -> pd.DataFrame:
         rows.append({"group": group, "runs": len(new), "reused": len(members) - len(new),
                      **{f"{e}_core_h": by_engine[e] / 3600 for e in ENGINES},
                      "core_h": sum(by_engine.values()) / 3600,
+                     "results_GB": sum(result_bytes(r.args) for r in new) / 1e9,
                      "costliest_run": costliest.id if costliest else "",
                      "costliest_core_h": costliest.cost_s / 3600 if costliest else 0.0})
     for cal in plan.calibrations.values():
         rows.append({"group": cal.id, "runs": cal.settings["maxiter"], "reused": 0,
                      **{f"{e}_core_h": (cal.cost_s / 3600 if e == cal.engine else 0.0) for e in ENGINES},
-                     "core_h": cal.cost_s / 3600, "costliest_run": f"{cal.id} (one evaluation)",
+                     "core_h": cal.cost_s / 3600,
+                     "results_GB": cal.settings["maxiter"] * result_bytes(cal.args) / 1e9,
+                     "costliest_run": f"{cal.id} (one evaluation)",
                      "costliest_core_h": cal.cost_s / cal.settings["maxiter"] / 3600})
     table = pd.DataFrame(rows)
     total = {"group": "total", "runs": int(table["runs"].sum()), "reused": int(table["reused"].sum()),
-             **{c: table[c].sum() for c in ("yade_core_h", "lattice_ref_core_h", "core_h")},
+             **{c: table[c].sum() for c in ("yade_core_h", "lattice_ref_core_h", "core_h",
+                                             "results_GB")},
              "costliest_run": "", "costliest_core_h": math.nan}
     return pd.concat([table, pd.DataFrame([total])], ignore_index=True)
 
@@ -602,7 +625,8 @@ def _print_estimate(plan: Plan) -> None:
     print(f"{plan.study['file']}: {len(plan.runs)} runs and {len(plan.calibrations)} "
           f"calibration(s); estimated cost (core hours; upper bound: runs to u-end)")
     print(table.to_string(index=False, float_format=lambda x: f"{x:.2f}"))
-    print(f"\ntotal {total:.1f} core hours, {total / 2:.1f} h on 2 cores; the costliest runs:")
+    print(f"\ntotal {total:.1f} core hours, {total / 2:.1f} h on 2 cores, "
+          f"{table['results_GB'].iloc[-1]:.2f} GB of results; the costliest runs:")
     print(costliest_runs(plan).to_string(index=False, float_format=lambda x: f"{x:.3f}"))
 
 
