@@ -19,7 +19,16 @@ evaluation one run at ft0 and Gt0 = l_t ft0^2 / (2 E0)), with lambda fitted per 
 least-squares fit of the two relative residuals (``fit_lambda``); the result is ft = lambda ft0,
 Gt = lambda^2 Gt0. The scaling is exact for the static solution (lattice_ref --static, up to its
 step-size control) and holds for YADE's mass-scaled quasi-static run to its quasi-static error
-(the inertia forces do not scale alike); the study's scaling_check group measures it.
+(the inertia forces do not scale alike); the study's scaling_check group measures it. Measured on
+the panel at l_min 30 mm, (2.4 MPa, 40 J/m2) against (1.3 ft, 1.69 Gt): lattice_ref --static
+peak, displacement at the peak and work to 0.585 mm agree to 4e-11, 3e-11, 6e-13 (the curves to
+0.26 % of the peak, in its dynamic-fallback episode); YADE mass-scaled to -0.31 %, -1.9 %,
++0.014 % (the curves to 12 % of the peak after it, where the crack runs dynamically).
+
+The engine: YADE's mass-scaled quasi-static run. One evaluation on the panel at 15 mm (3923
+particles, to 0.6 mm) took 253 s with YADE (23880 steps of 10.3 ms); lattice_ref --static
+reached 0.094 mm of it in 408 s (the easy, pre-peak part), so at least 45 min; up to 0.09 mm the
+two agree to 0.06 %, and the fit's quantities (peak, work) scale to 0.3 % (above).
 
     python3 -m verification.calibration --spec JSON --out FOLDER
 

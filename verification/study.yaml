@@ -134,7 +134,8 @@ groups:
 # the search is over l_t alone (runs at ft0), lambda is fitted per run.
 calibrations:
   winkler:
-    engine: yade                   # mass-scaled quasi-static (why: verification/calibration.py)
+    engine: yade                   # mass-scaled quasi-static: 4.2 min per evaluation at 15 mm; lattice_ref
+                                   # --static at least 45 min (verification/calibration.py)
     setup: panel
     l_min: 0.015
     seed: 1
