@@ -99,6 +99,10 @@ YADE = [
     (["--live-every", "-1"], "--live-every must be an integer >= 0"),
     (["--live-every", "1.5"], "argument --live-every: invalid int value: '1.5'"),
     (["--shapes", "cubes"], "argument --shapes: invalid choice: 'cubes'"),
+    (["--specimen", "beam"], "invalid choice: 'beam'"),
+    (["--specimen", "prism"], "invalid choice: 'prism'"),
+    (["--specimen", "lpanel", "--set", "support_depth=0.1"], "unknown parameter 'support_depth'"),
+    (["--specimen", "lpanel", "--lmin", "0.3"], "l_min must be in (0, 0.1] m"),
 ]
 # bad only once the mesh (or YADE's critical step) is known: refused before any stepping
 YADE_AFTER_MESH = [
