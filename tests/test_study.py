@@ -46,9 +46,10 @@ def test_group_counts_of_the_full_study(full):
     count = {g: len(m) for g, m in full.groups.items()}
     assert count == {"rate_series": 6 * 5 + 6 * 3, "parametric": 6 * 3 * 5, "elastic": 3 * 3 + 3,
                      "ramp": 3 * 3, "particle_size": 2 * 3 * 3, "crosscheck": 2 * 2 * 3 + 2,
-                     "scaling_check": 4, "winkler": 4, "winkler_size": 3}
-    assert "remedy" not in full.groups                    # enabled: false plans nothing
-    assert len(full.runs) == 48 + 72 + 12 + 9 + 12 + 14 + 4 + 4 + 3
+                     "scaling_check": 4, "winkler": 4, "winkler_size": 3,
+                     "remedy": 6 * 3 * 3 + 2 * 3 * 4}
+    # the remedy group's references are the rate series' runs
+    assert len(full.runs) == 48 + 72 + 12 + 9 + 12 + 14 + 4 + 4 + 3 + 6 * 3 * 2 + 2 * 3 * 4
     assert list(full.calibrations) == ["winkler"] and full.jobs == len(full.runs) + 1
     yade = _runs(full, "rate_series", engine="yade")
     assert sorted({r.tags["rate_m_s"] for r in yade}) == PAPER_RATES
@@ -77,7 +78,7 @@ def test_shared_runs_are_planned_once(full):
     assert len(refs) == 18 and all(r.groups[:2] == ["rate_series", "parametric"] for r in refs)
     size15 = _runs(full, "particle_size", l_min_m=0.015)
     assert len(size15) == 6 and all("rate_series" in r.groups for r in size15)
-    assert full.runs["yade/l15/v2.4/s1"].groups == ["rate_series", "parametric", "particle_size"]
+    assert full.runs["yade/l15/v2.4/s1"].groups == ["rate_series", "parametric", "particle_size", "remedy"]
 
 
 def test_ids_are_readable_and_folders_never_nest(full):
@@ -143,35 +144,37 @@ def test_stop_options_are_data(full):
     def option(run, name):
         return run.args[run.args.index(name) + 1] if name in run.args else None
     for run in full.runs.values():
-        assert option(run, "--stop-fraction") is not None and option(run, "--u-end") is not None
+        assert option(run, "--stop-fraction") == "0" and option(run, "--u-end") is not None
     assert option(full.runs["yade/l15/v2.4/s1"], "--u-end") == "0.002"
+    assert option(full.runs["yade/l15/v2.4/s1"], "--stop-dissipation") == "0.02"   # the end rule
     assert option(full.runs["yade/l15/v1/elastic/s1"], "--u-end") == "0.001"      # group
     assert option(full.runs["yade/small/l10/v2.4/dt0.8/s1"], "--u-end") == "0.0004"
-    assert option(full.runs["yade/panel/l15/v0.00025/fit/s2"], "--stop-fraction") == "0"
+    for same_end in ("yade/small/l10/v2.4/dt0.8/s1", "yade/panel/l15/v0.00025/fit/s2",
+                     "yade/panel/l30/v0.00025/scaling1.3/s1"):        # null: the option not passed
+        assert option(full.runs[same_end], "--stop-dissipation") is None
     assert option(full.runs["yade/panel/l30/v0.00025/scaling1.3/s1"], "--u-end") == "0.00078"
     study = st.load(FULL)
     edited = copy.deepcopy(study)
+    edited["defaults"]["options"]["stop-dissipation"] = 0.05
     edited["defaults"]["options"]["stop-fraction"] = 0.1
-    edited["defaults"]["options"]["crack-end"] = 1e-3      # the coming end rule: a YAML edit
     plan = st.expand(edited)
     run = plan.runs["yade/l15/v2.4/s1"]
-    assert option(run, "--stop-fraction") == "0.1" and option(run, "--crack-end") == "0.001"
-    assert option(plan.runs["yade/panel/l15/v0.00025/fit/s2"], "--stop-fraction") == "0"
+    assert option(run, "--stop-fraction") == "0.1" and option(run, "--stop-dissipation") == "0.05"
+    assert option(plan.runs["yade/panel/l15/v0.00025/fit/s2"], "--stop-dissipation") is None
 
 
-def test_remedy_group_is_planned_once_enabled(full):
-    study = st.load(FULL)
-    study["groups"]["remedy"]["enabled"] = True
-    plan = st.expand(study)
-    remedy = [plan.runs[i] for i in plan.groups["remedy"]]
-    assert len(remedy) == 6 * 3 * 3 + 2 * 3 * 4
-    new = [r for r in remedy if r.id not in full.runs]
-    assert len(new) == 6 * 3 * 2 + 2 * 3 * 4                  # "reference": the rate series
-    platen = plan.runs["yade/l15/v2.4/platen/s1"]
+def test_remedy_group(full):
+    remedy = [full.runs[i] for i in full.groups["remedy"]]
+    assert all(r.tags["engine"] == "yade" for r in remedy)
+    assert sorted({r.tags["rate_m_s"] for r in remedy}) == PAPER_RATES
+    platen = full.runs["yade/l15/v2.4/platen/s1"]
     assert platen.args[platen.args.index("--platen") + 1] == "0.02" and platen.tags["remedy"] == "platen"
-    combined = plan.runs["yade/l15/v1/ezone-Gt1.5/s2"]
+    combined = full.runs["yade/l15/v1/ezone-Gt1.5/s2"]
     assert "--elastic-zone" in combined.args and "Gt=53.25" in combined.args
     assert combined.tags["parameter"] == "Gt" and combined.tags["remedy"] == "elastic zone"
+    study = st.load(FULL)
+    study["groups"]["remedy"]["enabled"] = False                   # enabled: false plans nothing
+    assert "remedy" not in st.expand(study).groups
 
 
 def test_dependencies_between_runs(full):
@@ -197,7 +200,7 @@ def test_runs_table_has_the_study_tags(full):
     assert len(table) == sum(len(m) for m in full.groups.values())
     assert not table.duplicated(["id", "group"]).any()
     ref = table[(table["id"] == "yade/l15/v0.1/s2")]
-    assert set(ref["group"]) == {"rate_series", "parametric", "particle_size"}
+    assert set(ref["group"]) == {"rate_series", "parametric", "particle_size", "remedy"}
     assert (ref["variant"] == "reference").all() and (ref["factor"] == 1.0).all()
 
 
@@ -217,7 +220,7 @@ def test_the_quick_study(quick):
     sizes = {r.tags["l_min_m"] for r in _runs(quick, "particle_size")}
     assert min(sizes) < 0.01 < max(sizes)
     assert set(quick.groups) == {"rate_series", "parametric", "elastic", "ramp", "particle_size",
-                                 "crosscheck", "scaling_check", "winkler", "winkler_size"}
+                                 "crosscheck", "scaling_check", "winkler", "winkler_size", "remedy"}
     assert quick.calibrations["winkler"].tags["l_min_m"] == 0.04
     assert st.estimate(quick)["core_h"].iloc[-1] < 0.6
 

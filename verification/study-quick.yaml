@@ -22,7 +22,6 @@ defaults:
   seed: 1
   options:
     u-end: 4.0e-4
-    stop-fraction: 0.05
 
 groups:
   rate_series:
@@ -42,24 +41,27 @@ groups:
     runs:
       - {engine: yade, rate: [0.1, 2.4], l_min: [0.007, 0.01, 0.014]}
   crosscheck:                      # two time-step levels (make test checks the same two)
-    options: {u-end: 4.0e-4}
+    options: {u-end: 4.0e-4, stop-dissipation: null}
     runs:
       - {engine: yade, setup: small, l_min: 0.01, rate: 2.4, variant: [elastic, reference], dt_safety: [0.8, 0.4]}
       - {engine: lattice_ref, setup: small, l_min: 0.01, rate: 2.4, variant: [elastic, reference],
          dt_safety: [0.8, 0.4], dt_from: yade}
       - {engine: [yade, lattice_ref], setup: small, l_min: 0.01, rate: 2.5e-4}
   scaling_check:
-    options: {stop-fraction: 0}
+    options: {stop-dissipation: null}
     runs:
       - {engine: yade, setup: panel, l_min: 0.04, rate: 0.25e-3, variant: [scaling 1, scaling 1.3]}
   winkler:
-    options: {u-end: 1.1e-3, stop-fraction: 0}
+    options: {u-end: 1.1e-3, stop-dissipation: null}
     runs:
       - {engine: yade, setup: panel, l_min: 0.04, rate: 0.25e-3, seed: [2, 3], variant: fitted}
   winkler_size:
-    options: {u-end: 1.1e-3, stop-fraction: 0}
+    options: {u-end: 1.1e-3, stop-dissipation: null}
     runs:
       - {engine: yade, setup: panel, rate: 0.25e-3, seed: 1, l_min: [0.03, 0.04, 0.05], variant: fitted}
+  remedy:                          # the remedies at a slow and the fastest rate
+    runs:
+      - {engine: yade, rate: [0.1, 2.4], variant: [reference, platen, elastic zone]}
 
 calibrations:
   winkler:
@@ -68,7 +70,7 @@ calibrations:
     l_min: 0.04
     seed: 1
     rate: 0.25e-3
-    options: {u-end: 0.6e-3, stop-fraction: 0}
+    options: {u-end: 0.6e-3, stop-dissipation: null}
     ft0: 1.2e6
     l_t_bounds: [0.3, 3.0]         # facets up to about 90 mm at 40 mm: l_s = 0.42 l_t must exceed them
     lambda_bounds: [0.75, 4.0]

@@ -44,9 +44,13 @@ defaults:
   # Groups, blocks and variants override them, in that order.
   options:
     u-end: 2.0e-3                  # end load-point displacement
-    stop-fraction: 0.05            # post-peak stop (lattice_ref.stopping), 0 = off
-    # crack-end: null              # placeholder: the coming end rule (cracking has ended: dissipation rate
-    #                              # small over a window); set its options here once the engines have it
+    # The end rule: the cracking has ended (lattice_ref.stopping.CrackingEnded: the energy dissipated
+    # over the last tenth of u-end of travel is below 2 % of the largest such, a tenth after the peak).
+    # Not the post-peak drop of the load: at 0.74-2.4 m/s the load falls below 5 % of its peak while
+    # the branches still grow (l_min 15 mm, seed 1: 872/1180/2691 cracked facets at the drop,
+    # 1088/1479/3055 once the cracking has ended). An elastic run never stops by it (no dissipation).
+    stop-fraction: 0               # post-peak stop (lattice_ref.stopping.PostPeakStop), 0 = off
+    stop-dissipation: 0.02
 
 # Named variants of a case. parameter/factor: --set parameter = factor x the setup's value (the paper's
 # default where the setup does not set it; "E x1.5" is E0 x 1.5 at fixed nu). set: absolute --set values.
@@ -68,7 +72,7 @@ variants:
   # (1.3 ft, 1.69 Gt) give F_b(u) = 1.3 F_a(u / 1.3); b runs 1.3 times as far
   scaling 1: {id: scaling1, set: {ft: 2.4e6, Gt: 40.0}, options: {u-end: 0.6e-3}}
   scaling 1.3: {id: scaling1.3, set: {ft: 3.12e6, Gt: 67.6}, options: {u-end: 0.78e-3}}
-  # remedies of the loading-area cracking (options the engines will get; group remedy is off until then)
+  # remedies of the loading-area cracking (lattice_ref/platen.py, lattice_ref/materials.py)
   platen: {id: platen, remedy: platen, options: {platen: "0.02"}}
   elastic zone: {id: ezone, remedy: elastic zone, options: {elastic-zone: 0.05}}
   platen + ft x1.5: {id: platen-ft1.5, remedy: platen, parameter: ft, factor: 1.5, options: {platen: "0.02"}}
@@ -98,8 +102,8 @@ groups:
   particle_size:                   # 5. Fig. 7 lower (15 mm: the rate series' runs)
     runs:
       - {engine: yade, rate: [0.1, 2.4], seed: [1, 2, 3], l_min: [0.0075, 0.015, 0.03]}
-  crosscheck:                      # 6. the engine cross-check (was verification/crosscheck.py)
-    options: {u-end: 4.0e-4}
+  crosscheck:                      # 6. the engine cross-check (was verification/crosscheck.py): both
+    options: {u-end: 4.0e-4, stop-dissipation: null}    # engines to the same end
     runs:
       - {engine: yade, setup: small, l_min: 0.01, rate: 2.4, variant: [elastic, reference],
          dt_safety: [0.8, 0.4, 0.2]}
@@ -109,21 +113,20 @@ groups:
       # (both by the rate, < 0.01 m/s: lattice_ref solves statically, YADE scales the masses)
       - {engine: [yade, lattice_ref], setup: small, l_min: 0.01, rate: 2.5e-4}
   scaling_check:                   # 7. F_lambda(u) = lambda F_1(u / lambda), once, on a small case
-    options: {stop-fraction: 0}
+    options: {stop-dissipation: null}
     runs:
       - {engine: [yade, lattice_ref], setup: panel, l_min: 0.03, rate: 0.25e-3,
          variant: [scaling 1, scaling 1.3]}
   winkler:                         # 7. predictions with the fitted values: other seeds
-    options: {u-end: 1.1e-3, stop-fraction: 0}      # the experiment's curve ends at 1 mm
+    options: {u-end: 1.1e-3, stop-dissipation: null}   # the experiment's curve ends at 1 mm
     runs:
       - {engine: yade, setup: panel, rate: 0.25e-3, seed: [2, 3, 4, 5], variant: fitted}
   winkler_size:                    # 7. ... and other particle sizes (seed 1; 15 mm is the fit's own case)
-    options: {u-end: 1.1e-3, stop-fraction: 0}
+    options: {u-end: 1.1e-3, stop-dissipation: null}
     runs:
       - {engine: yade, setup: panel, rate: 0.25e-3, seed: 1, l_min: [0.01, 0.015, 0.02], variant: fitted}
-  remedy:                          # 8. remedies of the loading-area cracking: off until the engines have
-    enabled: false                 #    --platen and --elastic-zone (then: enabled: true)
-    runs:
+  remedy:                          # 8. remedies of the loading-area cracking: a glued steel platen 20 mm
+    runs:                          #    thick, an elastic zone of radius 50 mm about the load
       - {engine: yade, rate: *rates, seed: [1, 2, 3], variant: [reference, platen, elastic zone]}
       - {engine: yade, rate: [1.0, 2.4], seed: [1, 2, 3],
          variant: [platen + ft x1.5, platen + Gt x1.5, elastic zone + ft x1.5, elastic zone + Gt x1.5]}
@@ -140,7 +143,7 @@ calibrations:
     l_min: 0.015
     seed: 1
     rate: 0.25e-3
-    options: {u-end: 0.6e-3, stop-fraction: 0}   # W_1 is needed up to work_displacement / lambda
+    options: {u-end: 0.6e-3, stop-dissipation: null}   # W_1 is needed up to work_displacement / lambda
     ft0: 1.2e6                     # the runs' tensile strength; the fitted ft is lambda ft0 (the quick
                                    # study's fit: ft 1.5 MPa; lambda > 1 keeps the runs short)
     l_t_bounds: [0.15, 3.0]        # m, the brittleness searched (snap-back below about 0.1 m at 15 mm)
