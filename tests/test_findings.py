@@ -26,6 +26,10 @@ BRANCHES = dict(zip(RATES, (1, 1, 1, 2, 2, 3)))
 SHARE = dict(zip(RATES, (0.01, 0.02, 0.05, 0.15, 0.2, 0.3)))
 SIZE = {0.0075: 0.9, 0.03: 1.1}                           # peak / reference at 2.4 m/s
 SEEDS = (1, 2, 3)
+# remedies (group "remedy"): loading-area share, peak / reference, and the changes under a remedy
+REMEDY_SHARE = dict(zip(RATES, (0.0, 0.0, 0.01, 0.01, 0.02, 0.02)))
+REMEDY_PEAK = dict(zip(RATES, (1.005, 1.0, 1.02, 1.05, 1.1, 1.2)))
+REMEDY_CHANGE = {"ft": {1.0: 0.5, 2.4: 0.8}, "Gt": {1.0: 0.3, 2.4: -0.6}}
 
 
 def _run(engine, group, rate, seed, peak, **tags):
@@ -41,10 +45,29 @@ def _run(engine, group, rate, seed, peak, **tags):
     return row
 
 
+def _remedy_runs(engine, rate, seed, p0, share, ratio, change):
+    """One seed's remedy runs at a rate: each remedy alone and, where ``change`` has the rate,
+    with ft or Gt x1.5; ``share``/``ratio``/``change`` keyed by remedy first."""
+    rows = []
+    for remedy in fd.REMEDIES:
+        p = p0 * ratio.get((remedy, rate), REMEDY_PEAK[rate])
+        rows.append(_run(engine, "remedy", rate, seed, p, variant=remedy, remedy=remedy,
+                         loading_area_share=share.get((remedy, rate), REMEDY_SHARE[rate])))
+        for parameter, by_rate in REMEDY_CHANGE.items():
+            if rate in by_rate:
+                c = change.get((remedy, parameter, rate), by_rate[rate]) + 0.1 * (seed - 2)
+                rows.append(_run(engine, "remedy", rate, seed, p * (1 + c / 100),
+                                 variant=f"{remedy} + {parameter} x1.5", remedy=remedy,
+                                 parameter=parameter, factor=1.5))
+    return rows
+
+
 def study(engine="yade", change=None, elastic=None, direction=None, branches=None, share=None,
-          size=None, peak=None, drop=()):
+          size=None, peak=None, drop=(), remedy_share=None, remedy_peak=None, remedy_change=None):
     """A measures table that agrees with every finding; the arguments override the paper-like
-    values ({rate: value} dicts, change: {parameter: {rate: %}}); ``drop``: groups left out."""
+    values ({rate: value} dicts, change: {parameter: {rate: %}}; remedy_share and remedy_peak
+    {(remedy, rate): value}, remedy_change {(remedy, parameter, rate): %}); ``drop``: groups
+    left out."""
     change = {p: {**CHANGE[p], **(change or {}).get(p, {})} for p in CHANGE}
     elastic, peak = {**ELASTIC, **(elastic or {})}, {**PEAK, **(peak or {})}
     direction, branches = {**DIRECTION, **(direction or {})}, {**BRANCHES, **(branches or {})}
@@ -64,6 +87,8 @@ def study(engine="yade", change=None, elastic=None, direction=None, branches=Non
             first = p0 * elastic[rate] if rate in elastic else np.nan
             rows.append(_run(engine, "elastic", rate, seed, 3 * p0, elastic=True,
                              first_peak_force_N=first))
+            rows += _remedy_runs(engine, rate, seed, p0, remedy_share or {}, remedy_peak or {},
+                                 remedy_change or {})
         for l_min, ratio in size.items():
             rows.append(_run(engine, "particle_size", 2.4, seed, peak[2.4] * jitter * ratio,
                              l_min_m=l_min))
@@ -107,6 +132,12 @@ def test_paper_like_study_passes():
     ("crack turns", dict(direction={r: 10.0 for r in RATES})),
     ("crack branches", dict(branches={2.4: 1})),
     ("finer mesh", dict(size={0.0075: 1.02})),
+    ("platen: no cracking", dict(remedy_share={("platen", 0.74): 0.06})),
+    ("elastic zone: no cracking", dict(remedy_share={("elastic zone", 2.4): 0.3})),
+    ("platen: quasi-static", dict(remedy_peak={("platen", 0.25e-3): 0.97})),
+    ("elastic zone: quasi-static", dict(remedy_peak={("elastic zone", 0.25e-3): 1.025})),
+    ("platen: ft and Gt", dict(remedy_change={("platen", "Gt", 1.0): -2.5})),
+    ("elastic zone: ft and Gt", dict(remedy_change={("elastic zone", "ft", 2.4): 6.0})),
 ])
 def test_each_finding_can_fail(prefix, kwargs):
     status, result = _status(study(**kwargs))
@@ -122,6 +153,9 @@ def test_each_finding_can_fail(prefix, kwargs):
     ("finer mesh", ("particle_size",), "finer and a coarser"),
     ("peak grows", ("rate_series",), "rate series"),
     ("crack branches", ("rate_series",), "crack measures"),
+    ("platen: no cracking", ("remedy",), "platen runs at rates >= 0.74 m/s"),
+    ("elastic zone: quasi-static", ("remedy",), "quasi-static elastic zone runs"),
+    ("platen: ft and Gt", ("remedy",), "platen runs with ft or Gt x1.5 at 1 or 2.4 m/s"),
 ])
 def test_not_comparable_names_what_is_missing(prefix, drop, missing):
     status, result = _status(study(drop=drop))
@@ -210,3 +244,14 @@ def test_not_comparable_says_whether_runs_or_experimental_data_are_missing():
     assert "no lattice_ref runs in parametric" in rows.loc[_name("E0 strongly"), "evidence"]
     assert rows.loc[_name("finer mesh"), "missing"] == fd.NOT_PLANNED
     assert rows.loc[_name("peak grows"), "status"] == fd.PASS
+
+
+def test_remedy_findings_read_their_own_reference():
+    """Under a remedy, ft's change is measured against the remedy alone (same seed), not against
+    the plain reference: a remedy that raises every high-rate peak by 20 % still has ft's change
+    at 0.8 %; the evidence gives the loading-area share without a remedy beside it."""
+    _, result = _status(study())
+    by = result.set_index("finding")
+    assert "ft +0.8 ± 0.1 % (n 3) (without a remedy +10.0 %)" in by.loc[_name("platen: ft"), "evidence"]
+    assert "2.4 m/s: 2.0% (n 3; without a remedy 30.0%)" in by.loc[_name("platen: no cracking"), "evidence"]
+    assert "+0.50 %" in by.loc[_name("elastic zone: quasi-static"), "evidence"]

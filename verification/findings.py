@@ -19,7 +19,8 @@ import pandas as pd
 
 from . import measures as ms
 from .experiments import OZBOLT_SERIES, experiment_at, read_experiments
-from .tables import STUDY_TAGS, crack_table, particle_size_table, peak_table, sensitivity_table
+from .tables import (STUDY_TAGS, crack_table, particle_size_table, peak_table, remedy_sensitivity_table,
+                     remedy_table, sensitivity_table)
 
 PASS, FAIL, NOT_COMPARABLE = "PASS", "FAIL", "NOT COMPARABLE"
 
@@ -70,6 +71,22 @@ BRANCHED = 2
 # "Reasonable match" of model and experiment at the quasi-static rate: within 10 %.
 REASONABLE_MATCH_PCT = 10.0
 
+# Remedies of the loading-area cracking (the study's group "remedy"; the paper's conclusion: "If
+# one can eliminate cracking from the loading area ..."). The variants named as the remedies.
+REMEDIES = ("platen", "elastic zone")
+# "eliminate cracking from the loading area": below 5 % of the dissipated energy within
+# measures.LOADING_AREA_RADIUS_M of the load strip, half the share read as "cracking in the area of
+# applied load", at each rate >= 0.74 m/s the remedy group has.
+REMEDIED_SHARE = 0.05
+# A remedy changes only the loading, not the quasi-static strength: its mean quasi-static peak
+# within 2 % of the reference's (the target of the remedies' issue, twice "no effect").
+REMEDY_QS_PEAK_PCT = 2.0
+# The paper's explanation: "local cracking in the loading area brings back the influence of
+# nonlinear material parameters for very high loading rates". With the cracking removed, ft and
+# Gt x1.5 should again "almost disappear" (ALMOST_DISAPPEAR_PCT) at 1.0 and 2.4 m/s (those of
+# them the remedy group has).
+REMEDY_SENSITIVITY_RATES_M_S = (1.0, 2.4)
+
 
 @dataclasses.dataclass(frozen=True)
 class Finding:
@@ -92,6 +109,13 @@ class Study:
         self.sensitivity = sensitivity_table(table)
         self.cracks = crack_table(table)
         self.particle_size = particle_size_table(table)
+        self.remedies = remedy_table(table)
+        self.remedy_sensitivity = remedy_sensitivity_table(table)
+
+    def remedy_rows(self, engine: str, variant: str) -> pd.DataFrame:
+        """Rows of the remedy table of ``variant`` (or "reference") for the engine, by rate."""
+        r = self.remedies
+        return r[(r["engine"] == engine) & (r["variant"] == variant)].set_index("rate_m_s")
 
     def rates(self, engine: str) -> list:
         """The rates of the engine's rate series."""
@@ -346,6 +370,90 @@ def check_over_and_underestimate(study, engine):
     return _verdict(ok, [f"{r:g} m/s: model / experiment {q:.2f}" for r, q in ratios.items()])
 
 
+def _remedy_removes(remedy):
+    def check(study, engine):
+        rows, ref = study.remedy_rows(engine, remedy), study.remedy_rows(engine, "reference")
+        rates = sorted(r for r in rows.index if r >= REGAIN_RATE_M_S)
+        if not rates:
+            return _missing([f"{remedy} runs at rates >= {REGAIN_RATE_M_S:g} m/s"])
+        shares = {r: rows.loc[r, "loading_area_share_mean"] for r in rates}
+        if any(np.isnan(v) for v in shares.values()):
+            return _missing([f"loading-area share of the {remedy} runs at {r:g} m/s"
+                             for r, v in shares.items() if np.isnan(v)])
+        before = {r: ref.loc[r, "loading_area_share_mean"] if r in ref.index else np.nan for r in rates}
+        evidence = [f"{r:g} m/s: {shares[r]:.1%} (n {rows.loc[r, 'loading_area_share_n']}; "
+                    f"without a remedy {before[r]:.1%})" for r in rates]
+        return _verdict(all(v < REMEDIED_SHARE for v in shares.values()), evidence)
+    return check
+
+
+def _remedy_qs_peak(remedy):
+    def check(study, engine):
+        rows, ref = study.remedy_rows(engine, remedy), study.remedy_rows(engine, "reference")
+        rates = [r for r in _quasi_static(rows.index) if r in ref.index]
+        if not rates:
+            return _missing([f"quasi-static {remedy} runs and their reference"])
+        change = {r: rows.loc[r, "change_of_means_pct"] for r in rates}
+        evidence = [f"{r:g} m/s: mean peak {rows.loc[r, 'peak_N_mean'] / 1e3:.2f} kN against "
+                    f"{ref.loc[r, 'peak_N_mean'] / 1e3:.2f} kN, {change[r]:+.2f} %" for r in rates]
+        return _verdict(all(abs(c) < REMEDY_QS_PEAK_PCT for c in change.values()), evidence)
+    return check
+
+
+def _remedy_sensitivity(remedy):
+    def check(study, engine):
+        s = study.remedy_sensitivity
+        s = s[(s["engine"] == engine) & (s["remedy"] == remedy)
+              & np.isclose(s["factor"].astype(float), SENSITIVITY_FACTOR)]
+        rates = [r for r in REMEDY_SENSITIVITY_RATES_M_S
+                 if np.isclose(s["rate_m_s"].astype(float), r).any()]
+        if not rates:
+            return _missing([f"{remedy} runs with ft or Gt x{SENSITIVITY_FACTOR:g} at "
+                             + " or ".join(f"{r:g}" for r in REMEDY_SENSITIVITY_RATES_M_S) + " m/s"])
+        found, missing = {}, []
+        for r in rates:
+            for p in ("ft", "Gt"):
+                hit = s[(s["parameter"] == p) & np.isclose(s["rate_m_s"].astype(float), r)]
+                if hit.empty:
+                    missing.append(f"{remedy} + {p} x{SENSITIVITY_FACTOR:g} at {r:g} m/s")
+                else:
+                    found[p, r] = hit.iloc[0]
+        if missing:
+            return _missing(missing)
+        plain = study.sensitivity[study.sensitivity["engine"] == engine]
+
+        def without(p, r):
+            hit = plain[(plain["parameter"] == p) & np.isclose(plain["rate_m_s"].astype(float), r)
+                        & np.isclose(plain["factor"].astype(float), SENSITIVITY_FACTOR)]
+            return "n/a" if hit.empty else f"{hit.iloc[0]['change_pct_mean']:+.1f} %"
+        evidence = [f"{r:g} m/s: " + ", ".join(f"{p} {_change(found[p, r])} (without a remedy "
+                                               f"{without(p, r)})" for p in ("ft", "Gt"))
+                    for r in rates]
+        ok = all(abs(row["change_pct_mean"]) < ALMOST_DISAPPEAR_PCT for row in found.values())
+        return _verdict(ok, evidence)
+    return check
+
+
+CONCLUSION_QUOTE = ("If one can eliminate cracking from the loading area, the agreement between "
+                    "the model and experiment would be reasonable.",)
+REMEDY_FINDINGS = tuple(f for remedy in REMEDIES for f in (
+    Finding(f"{remedy}: no cracking in the loading area at >= 0.74 m/s", "3.4 (remedy)",
+            CONCLUSION_QUOTE,
+            f"with the {remedy}, the mean loading-area share of the dissipated energy < "
+            f"{REMEDIED_SHARE:.0%} at each rate >= {REGAIN_RATE_M_S:g} m/s",
+            _remedy_removes(remedy), ("remedy",)),
+    Finding(f"{remedy}: quasi-static peak unchanged", "3.4 (remedy)", CONCLUSION_QUOTE,
+            f"with the {remedy}, the mean quasi-static peak within {REMEDY_QS_PEAK_PCT:g} % of the "
+            "reference's", _remedy_qs_peak(remedy), ("remedy",)),
+    Finding(f"{remedy}: ft and Gt lose their high-rate influence", "4 (remedy)",
+            ("However, local cracking in the loading area brings back the influence of nonlinear "
+             "material parameters for very high loading rates.",),
+            f"with the {remedy}, |change of peak| < {ALMOST_DISAPPEAR_PCT:g} % for ft and Gt "
+            f"x{SENSITIVITY_FACTOR:g} (against the {remedy} alone, per seed) at "
+            + " and ".join(f"{r:g}" for r in REMEDY_SENSITIVITY_RATES_M_S)
+            + " m/s (those the study has)", _remedy_sensitivity(remedy), ("remedy",))))
+
+
 FINDINGS = (
     Finding("peak grows with rate", "abstract; 3.4, Fig. 6",
             ("The peak loading force increases with increasing rate as well.",),
@@ -425,7 +533,7 @@ FINDINGS = (
              "1.0 and 2.4 m/s, the experimental response yields higher peak loads.",),
             "mean peak / experimental peak > 1 at 0.35 and 0.74 m/s, < 1 at 1.0 and 2.4 m/s",
             check_over_and_underestimate),
-)
+) + REMEDY_FINDINGS
 
 
 def check_all(table: pd.DataFrame, experiments: pd.DataFrame | None = None,

@@ -57,6 +57,8 @@ OUTPUTS = {o.name: o for o in (
     Output("t0", "table", "Smooth loading start, Eq. (8) (Fig. 7 upper)", ("ramp",)),
     Output("particle_size", "table", "Particle size (Fig. 7 lower)", ("particle_size",)),
     Output("remedy", "table", "Remedies of the loading-area cracking", ("remedy",)),
+    Output("remedy_sensitivity", "table", "Change of the peak load for ft, Gt x1.5 under a remedy",
+           ("remedy",)),
     Output("crosscheck", "table", "YADE against lattice_ref on the same mesh", ("crosscheck",)),
     Output("scaling_check", "table", "Scaling F_lambda(u) = lambda F_1(u / lambda), checked",
            ("scaling_check",)),
@@ -385,6 +387,8 @@ def table(name: str, ctx: Context) -> pd.DataFrame:
         return tb.particle_size_table(m)
     if name == "remedy":
         return tb.remedy_table(m)
+    if name == "remedy_sensitivity":
+        return tb.remedy_sensitivity_table(m)
     if name == "crosscheck":
         return crosscheck_table(ctx)
     if name == "scaling_check":
@@ -528,7 +532,7 @@ def report(ctx: Context, path: str) -> None:
                                                                       "damaged_facets"]),
                 ("Smooth start and particle size (Fig. 7)", ["t0", "particle_size"],
                  ["fig7_ramp_particle_size"]),
-                ("Remedies of the loading-area cracking", ["remedy"], []),
+                ("Remedies of the loading-area cracking", ["remedy", "remedy_sensitivity"], []),
                 ("Engine cross-check", ["crosscheck"], ["crosscheck_curves"]),
                 ("Winkler's L-panel: calibration", ["calibration", "scaling_check"],
                  ["calibration_fit", "scaling_check_curves"]),

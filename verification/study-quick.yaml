@@ -59,9 +59,11 @@ groups:
     options: {u-end: 1.1e-3, stop-dissipation: null}
     runs:
       - {engine: yade, setup: panel, rate: 0.25e-3, seed: 1, l_min: [0.03, 0.04, 0.05], variant: fitted}
-  remedy:                          # the remedies at a slow and the fastest rate
-    runs:
-      - {engine: yade, rate: [0.1, 2.4], variant: [reference, platen, elastic zone]}
+  remedy:                          # the remedies at the quasi-static and the fastest rate, ft and Gt
+    runs:                          # under each at 2.4 m/s
+      - {engine: yade, rate: [0.25e-3, 2.4], variant: [reference, platen, elastic zone]}
+      - {engine: yade, rate: 2.4, variant: [platen + ft x1.5, platen + Gt x1.5, elastic zone + ft x1.5,
+                                            elastic zone + Gt x1.5]}
 
 calibrations:
   winkler:

@@ -15,7 +15,7 @@ from .experiments import OZBOLT_SERIES, WINKLER_SERIES, experiment_at
 
 ENGINES = ("yade", "lattice_ref")
 STUDY_TAGS = ("id", "group", "engine", "specimen", "rate_m_s", "seed", "l_min_m", "elastic",
-              "variant", "parameter", "factor", "ramp_t0_s", "folder")
+              "variant", "parameter", "factor", "ramp_t0_s", "remedy", "folder")
 REFERENCE_GROUPS = ("rate_series", "parametric")  # where the per-seed reference runs are listed
 
 
@@ -145,12 +145,13 @@ def comparison_table(table: pd.DataFrame, group: str, by: str) -> pd.DataFrame:
                      **_stats(g["peak_force_N"], "peak_N"),
                      **_stats(g["disp_at_peak_m"], "disp_at_peak_m"),
                      **_stats(g["time_at_peak_s"], "time_at_peak_s"),
+                     **_stats(g["first_peak_force_N"], "first_peak_N"),
                      **_stats(g["loading_area_share"], "loading_area_share"),
                      "change_of_means_pct": 100 * (g["peak_force_N"].mean()
                                                    / ref["peak_force_N"].mean() - 1)})
     return pd.DataFrame(rows, columns=_columns(
         ["engine", "rate_m_s", by, "is_reference"],
-        ["peak_N", "disp_at_peak_m", "time_at_peak_s", "loading_area_share"],
+        ["peak_N", "disp_at_peak_m", "time_at_peak_s", "first_peak_N", "loading_area_share"],
         ["change_of_means_pct"]))
 
 
@@ -167,6 +168,28 @@ def particle_size_table(table: pd.DataFrame) -> pd.DataFrame:
 def remedy_table(table: pd.DataFrame) -> pd.DataFrame:
     """Remedies of the cracking under the load: comparison_table of group "remedy" by variant."""
     return comparison_table(table, "remedy", "variant")
+
+
+def remedy_sensitivity_table(table: pd.DataFrame) -> pd.DataFrame:
+    """The parametric sensitivity under a remedy (paper Fig. 3 with the remedy): each run of group
+    "remedy" with a changed parameter against the same seed's run of that remedy alone (same
+    engine, specimen, rate, l_min): 100 (P / P_remedy - 1) in percent, mean, std and n over seeds."""
+    key = ["engine", "specimen", "rate_m_s", "seed", "l_min_m", "remedy"]
+    runs = select(table, "remedy")
+    runs = runs[_col(runs, "remedy", None).notna()]
+    changed = _col(runs, "parameter", None).notna()
+    alone = runs[~changed]
+    doubled = alone[alone.duplicated(key, keep=False)]
+    if not doubled.empty:
+        raise ValueError(f"two runs of the same remedy case: {', '.join(doubled['folder'])}")
+    paired = runs[changed].merge(alone[key + ["peak_force_N"]], on=key, suffixes=("", "_remedy"))
+    paired = paired.assign(change_pct=100 * (paired["peak_force_N"] / paired["peak_force_N_remedy"] - 1))
+    rows = [{"remedy": remedy, "parameter": parameter, "factor": factor, "engine": engine,
+             "rate_m_s": rate, **_stats(g["change_pct"], "change_pct")}
+            for (remedy, parameter, factor, engine, rate), g in paired.groupby(
+                ["remedy", "parameter", "factor", "engine", "rate_m_s"])]
+    return pd.DataFrame(rows, columns=["remedy", "parameter", "factor", "engine", "rate_m_s",
+                                       "change_pct_mean", "change_pct_std", "change_pct_n"])
 
 
 def crack_table(table: pd.DataFrame) -> pd.DataFrame:
