@@ -50,7 +50,10 @@ class Controls:
     easy_iterations: int = 10
     n_snapshots: int = 4              # damage snapshots at t_stop k/n (k = 1..n-1), plus peak, end
     dynamic_below: float | None = 1.0 / 16   # quasi-static: a step failing when cut below this x dt
-                                      # is taken dynamically (FALLBACK_NEWMARK); None: never
+                                      # is taken dynamically (FALLBACK_NEWMARK); None: never.
+                                      # (1/8 is faster, 15 mm quasi-static L: 672 s against 768 s,
+                                      # same peak, but takes the static tension prism dynamically
+                                      # where a static step at dt/16 exists)
     dynamic_static_every: int = 5     # dynamic fallback: try a static step every this many steps
     dynamic_dt_min: float = 1e-9      # dynamic fallback: give up below this step [s]
 
@@ -159,7 +162,9 @@ class Fallback:
         v[b.prescribed] = state.v[b.prescribed]
         rest = dataclasses.replace(state, v=v, a=np.zeros_like(state.a), kinetic=0.0)
         dt_try = min(self.dt_static, rec.t_stop - state.t)
-        new, its = self.static(rest, dt_try)
+        # only a probe converging within easy_iterations is taken, so it gets no more (a failed
+        # probe ran 40 tangent and 40 secant iterations: 22-27 s on the 15 mm quasi-static L)
+        new, its = self.static(rest, dt_try, budget=c.easy_iterations)
         if new is not None and its <= c.easy_iterations:
             self.dropped += state.kinetic
             rec.numerical += state.kinetic

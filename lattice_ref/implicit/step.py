@@ -28,10 +28,11 @@ from .problem import Problem, State, evaluate
 ITERATIONS = ("tangent", "secant")
 
 
-def step(problem: Problem, state: State, dt: float, newton, robust: bool = False
-         ) -> tuple[State | None, int]:
-    """One step of length dt by the Newton iteration ``newton(state, q, evaluate, c0, robust)``:
-    (new state, Newton iterations), or (None, iterations) without convergence."""
+def step(problem: Problem, state: State, dt: float, newton, robust: bool = False,
+         budget: int | None = None) -> tuple[State | None, int]:
+    """One step of length dt by the Newton iteration ``newton(state, q, evaluate, c0, robust,
+    budget)``: (new state, Newton iterations), or (None, iterations) without convergence.
+    ``budget``: give up after this many iterations in all (None: the iteration's own limits)."""
     b, h, scheme = problem.boundary, problem.history, problem.scheme
     free = b.free
     t1 = state.t + dt
@@ -49,7 +50,7 @@ def step(problem: Problem, state: State, dt: float, newton, robust: bool = False
             a[free] = c0 * (q[free] - state.q[free]) - c1 * state.v[free] - c2 * state.a[free]
         return evaluate(problem, q, a, state.facets)
 
-    result = newton(state, q, residual, c0, robust)
+    result = newton(state, q, residual, c0, robust, budget)
     if not result.converged:
         return None, result.iterations
     q, ev = result.q, result.evaluation
@@ -83,8 +84,8 @@ class Stepper:
     kind: str
     iteration: str
 
-    def __call__(self, state: State, dt: float, robust: bool = False):
-        return step(self.problem, state, dt, self.newton, robust)
+    def __call__(self, state: State, dt: float, robust: bool = False, budget: int | None = None):
+        return step(self.problem, state, dt, self.newton, robust, budget)
 
     def statistics(self) -> dict:
         return {"kind": self.kind, **self.stats, **self.newton.assembly.stats}
@@ -97,32 +98,35 @@ class SecantNewton:
         self.problem, self.tol, self.assembly = problem, tol, assembly
         self.solve, self.exact_solve = solve, exact_solve
 
-    def __call__(self, state, q, residual, c0, robust):
+    def __call__(self, state, q, residual, c0, robust, budget=None):
         tol = self.tol
         update = SecantUpdate(residual, self.problem.boundary.free, self.assembly,
                               self.exact_solve if robust else self.solve, c0,
                               0 if robust else tol.anderson)
+        limit = tol.max_iterations * (tol.robust_factor if robust else 1)
         return iterate(residual, q, self.problem.boundary.free, update, tol,
-                       tol.max_iterations * (tol.robust_factor if robust else 1))
+                       limit if budget is None else min(limit, budget))
 
 
 class TangentNewton:
     """Full Newton on the consistent tangent, the secant iteration from the same predictor where
-    it fails (e.g. a nearly separated specimen); the iteration counts add up."""
+    it fails (e.g. a nearly separated specimen); the iteration counts add up (and share a
+    ``budget`` where one is given)."""
 
     def __init__(self, problem, tol: Tolerances, assembly, tangent_solve, secant: SecantNewton):
         self.problem, self.tol, self.assembly = problem, tol, assembly
         self.tangent_solve, self.secant = tangent_solve, secant
 
-    def __call__(self, state, q, residual, c0, robust):
+    def __call__(self, state, q, residual, c0, robust, budget=None):
         q_start = q.copy()
         update = TangentUpdate(residual, self.problem.boundary.free, self.assembly,
                                self.tangent_solve, c0, state.facets, self.tol.line_search)
-        result = iterate(residual, q, self.problem.boundary.free, update, self.tol,
-                         self.tol.max_iterations)
-        if result.converged:
+        limit = self.tol.max_iterations if budget is None else min(self.tol.max_iterations, budget)
+        result = iterate(residual, q, self.problem.boundary.free, update, self.tol, limit)
+        left = None if budget is None else budget - result.iterations
+        if result.converged or (left is not None and left <= 0):
             return result
-        fallback = self.secant(state, q_start, residual, c0, robust)
+        fallback = self.secant(state, q_start, residual, c0, robust, left)
         return fallback._replace(iterations=result.iterations + fallback.iterations)
 
 
