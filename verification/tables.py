@@ -95,21 +95,26 @@ def engine_ratio_table(peaks: pd.DataFrame) -> pd.DataFrame:
     return pd.DataFrame(rows)
 
 
+def _paired_change(variants: pd.DataFrame, refs: pd.DataFrame, key: list, name: str) -> pd.DataFrame:
+    """``variants`` merged with the one run of ``refs`` of the same ``key`` (its peak as
+    peak_force_N_<name>) and change_pct = 100 (P / P_<name> - 1); two refs of one key: an error."""
+    doubled = refs[refs.duplicated(key, keep=False)]
+    if not doubled.empty:
+        raise ValueError(f"two {name} runs of the same case: {', '.join(doubled['folder'])}")
+    paired = variants.merge(refs[key + ["peak_force_N"]], on=key, suffixes=("", f"_{name}"))
+    return paired.assign(change_pct=100 * (paired["peak_force_N"] / paired[f"peak_force_N_{name}"] - 1))
+
+
 def sensitivity_table(table: pd.DataFrame) -> pd.DataFrame:
     """The paper's Fig. 3: change of the peak load of each parameter variant (E, ft, Gt, rho
     times factor) against the reference at each rate and engine. The change is computed per
     seed against the same seed's reference run (same engine, specimen, rate, seed, l_min),
     100 (P_variant / P_reference - 1) in percent, and reported as its mean and std over the
     seeds; also the change of the means, 100 (mean P_variant / mean P_reference - 1)."""
-    key = ["engine", "specimen", "rate_m_s", "seed", "l_min_m"]
     variants = select(table, "parametric")
     variants = variants[_col(variants, "parameter", None).notna()]
-    refs = select(table, REFERENCE_GROUPS, reference=True)
-    doubled = refs[refs.duplicated(key, keep=False)]
-    if not doubled.empty:
-        raise ValueError(f"two reference runs of the same case: {', '.join(doubled['folder'])}")
-    paired = variants.merge(refs[key + ["peak_force_N"]], on=key, suffixes=("", "_reference"))
-    paired = paired.assign(change_pct=100 * (paired["peak_force_N"] / paired["peak_force_N_reference"] - 1))
+    paired = _paired_change(variants, select(table, REFERENCE_GROUPS, reference=True),
+                            ["engine", "specimen", "rate_m_s", "seed", "l_min_m"], "reference")
     rows = []
     for (parameter, factor, variant, engine, rate), g in paired.groupby(
             ["parameter", "factor", "variant", "engine", "rate_m_s"]):
@@ -174,16 +179,11 @@ def remedy_sensitivity_table(table: pd.DataFrame) -> pd.DataFrame:
     """The parametric sensitivity under a remedy (paper Fig. 3 with the remedy): each run of group
     "remedy" with a changed parameter against the same seed's run of that remedy alone (same
     engine, specimen, rate, l_min): 100 (P / P_remedy - 1) in percent, mean, std and n over seeds."""
-    key = ["engine", "specimen", "rate_m_s", "seed", "l_min_m", "remedy"]
     runs = select(table, "remedy")
     runs = runs[_col(runs, "remedy", None).notna()]
     changed = _col(runs, "parameter", None).notna()
-    alone = runs[~changed]
-    doubled = alone[alone.duplicated(key, keep=False)]
-    if not doubled.empty:
-        raise ValueError(f"two runs of the same remedy case: {', '.join(doubled['folder'])}")
-    paired = runs[changed].merge(alone[key + ["peak_force_N"]], on=key, suffixes=("", "_remedy"))
-    paired = paired.assign(change_pct=100 * (paired["peak_force_N"] / paired["peak_force_N_remedy"] - 1))
+    paired = _paired_change(runs[changed], runs[~changed],
+                            ["engine", "specimen", "rate_m_s", "seed", "l_min_m", "remedy"], "remedy")
     rows = [{"remedy": remedy, "parameter": parameter, "factor": factor, "engine": engine,
              "rate_m_s": rate, **_stats(g["change_pct"], "change_pct")}
             for (remedy, parameter, factor, engine, rate), g in paired.groupby(
