@@ -137,3 +137,20 @@ def test_static_dynamic_fallback_completes_and_accounts_for_the_kinetic_energy(t
     assert len(forced.numerical_J) == len(r["force_N"])
     assert forced.energy_balance_relative() < 0.01
     assert 1.0 <= ratio <= 3.0
+
+
+def test_a_step_budget_bounds_all_newton_iterations():
+    """``budget`` caps tangent and secant iterations together (the dynamic fallback's static
+    probe): a step that needs more fails within the budget; without one it converges."""
+    mesh = build_mesh(make_specimen("prism", size_x=SIZE[0], size_y=SIZE[1], size_z=SIZE[2]), L_MIN, 1)
+    law = DamageLaw.from_macro(**MATERIAL_DEFAULTS)
+    problem = implicit.make_problem(mesh, law, LoadHistory(2.5e-4), implicit.QUASI_STATIC)
+    stepper = implicit.default_stepper(problem)
+    state, dt = implicit.init_state(problem), 4 * implicit.default_time_step(problem, L_MIN, law.ft)
+    new, its = stepper(state, dt)
+    assert new is not None and its >= 2
+    for budget in (1, its - 1):
+        capped, used = stepper(state, dt, budget=budget)
+        assert capped is None and used <= budget
+    again, its_again = stepper(state, dt, budget=its)
+    assert again is not None and its_again == its
