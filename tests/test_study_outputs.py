@@ -153,3 +153,19 @@ def test_winkler_fitted_values_equal_the_calibration(plan, report):
     seeds = [_peak(_path(plan, plan.runs[i].folder))[0] for i in plan.groups["winkler"]]
     assert peak["model_mean"].iloc[0] == g4(np.mean(seeds))
     assert peak["experiment"].iloc[0] == g4(targets["peak_N"])
+
+
+def test_winkler_stiffness_is_held_to_linear_elasticity(plan, report):
+    """The initial-stiffness rows of the Winkler table carry the panel's plane-stress elastic
+    stiffness, recomputed here from a prediction's run.json (its E, nu, geometry)."""
+    from verification.continuum import panel_stiffness
+    run = json.load(open(_path(plan, os.path.join(plan.runs[plan.groups["winkler"][0]].folder,
+                                                  "run.json"))))
+    s = run["specimen"]
+    expected = panel_stiffness(**{k: s["scale"] * s[k] for k in (
+        "width", "depth", "cutout_width", "cutout_depth", "thickness", "load_offset", "load_width")},
+        E=run["material"]["E"], nu=run["material"]["nu"], h=0.005)
+    winkler = md_table(report, "### " + outs.OUTPUTS["winkler"].title)
+    stiffness = winkler[winkler["measure"] == "initial_stiffness_N_m"]
+    assert len(stiffness) and (stiffness["continuum"] == g4(expected)).all()
+    assert (winkler.loc[winkler["measure"] != "initial_stiffness_N_m", "continuum"] == "n/a").all()

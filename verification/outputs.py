@@ -57,6 +57,8 @@ OUTPUTS = {o.name: o for o in (
     Output("t0", "table", "Smooth loading start, Eq. (8) (Fig. 7 upper)", ("ramp",)),
     Output("particle_size", "table", "Particle size (Fig. 7 lower)", ("particle_size",)),
     Output("remedy", "table", "Remedies of the loading-area cracking", ("remedy",)),
+    Output("remedy_elastic", "table", "The elastic model's first peak under a remedy",
+           ("remedy",)),
     Output("remedy_sensitivity", "table", "Change of the peak load for ft, Gt x1.5 under a remedy",
            ("remedy",)),
     Output("crosscheck", "table", "YADE against lattice_ref on the same mesh", ("crosscheck",)),
@@ -78,6 +80,7 @@ OUTPUTS = {o.name: o for o in (
     Output("fig7_ramp_particle_size", "figure", "Smooth start and particle size (Fig. 7)",
            ("ramp", "particle_size")),
     Output("damaged_facets", "figure", "Damaged facets against time", ("rate_series",)),
+    Output("remedy_crack_patterns", "figure", "Crack patterns under a remedy", ("remedy",)),
     Output("crosscheck_curves", "figure", "Cross-check: histories and difference against dt",
            ("crosscheck",), ("crosscheck",)),
     Output("scaling_check_curves", "figure", "Scaling check: F_b against lambda F_a(u / lambda)",
@@ -332,11 +335,18 @@ def calibration_table(ctx: Context) -> pd.DataFrame:
 WINKLER_EXTRA = ("crack_direction_deg",)
 
 
+# the element size of continuum_stiffness: 67.06 kN/mm at 5 mm, 66.58 at 2.5 mm, 68.02 at 10 mm
+# (Winkler's panel, E 25.85 GPa, nu 0.18): 0.7 % above the 2.5 mm value
+CONTINUUM_ELEMENT_M = 0.005
+
+
 def winkler_prediction_table(ctx: Context) -> pd.DataFrame:
     """tables.winkler_table for the predictions (group winkler: the other seeds at the fit's
     l_min) and for each l_min of group winkler_size (seed 1; the fit's own l_min is the
     calibrated case), with the crack inclination at the corner (no experimental value here);
-    ``agrees``: |ratio - 1| <= 10 % (findings.REASONABLE_MATCH_PCT)."""
+    ``agrees``: |ratio - 1| <= 10 % (findings.REASONABLE_MATCH_PCT). On the initial-stiffness
+    rows ``continuum`` is the panel's linear-elastic stiffness (continuum_stiffness) and the
+    model's and the experiment's stiffness are given over it: the elastic truth both are held to."""
     from .findings import REASONABLE_MATCH_PCT
     m = ctx.measures
     experiments, curve = ctx.experiments(), ctx.winkler_curve()
@@ -366,7 +376,23 @@ def winkler_prediction_table(ctx: Context) -> pd.DataFrame:
     if not table.empty:
         table["agrees"] = np.where(table["ratio"].notna(),
                                    (table["ratio"] - 1).abs() <= REASONABLE_MATCH_PCT / 100, None)
+        stiffness = table["measure"] == "initial_stiffness_N_m"
+        table["continuum"] = np.where(stiffness, continuum_stiffness(
+            _run_json(tb.select(m, ["winkler", "winkler_size"])["folder"].iloc[0])), np.nan)
+        table["model_over_continuum"] = table["model_mean"] / table["continuum"]
+        table["experiment_over_continuum"] = table["experiment"] / table["continuum"]
     return table
+
+
+def continuum_stiffness(run: dict, h: float = CONTINUUM_ELEMENT_M) -> float:
+    """The elastic stiffness of a run's panel (its run.json: specimen and material E, nu) by
+    plane-stress finite elements (verification.continuum.panel_stiffness) with the load strip
+    held in x like the model's rigid platen."""
+    from .continuum import panel_stiffness
+    s, material = run["specimen"], run["material"]
+    geometry = {k: s["scale"] * s[k] for k in ("width", "depth", "cutout_width", "cutout_depth",
+                                               "thickness", "load_offset", "load_width")}
+    return panel_stiffness(**geometry, E=material["E"], nu=material["nu"], h=h, hold_x=True)
 
 
 def table(name: str, ctx: Context) -> pd.DataFrame:
@@ -387,6 +413,8 @@ def table(name: str, ctx: Context) -> pd.DataFrame:
         return tb.particle_size_table(m)
     if name == "remedy":
         return tb.remedy_table(m)
+    if name == "remedy_elastic":
+        return tb.remedy_elastic_table(m)
     if name == "remedy_sensitivity":
         return tb.remedy_sensitivity_table(m)
     if name == "crosscheck":
@@ -424,6 +452,8 @@ def figure(name: str, ctx: Context, path: str) -> None:
         fg.ramp_and_particle_size_curves(m, path)
     elif name == "damaged_facets":
         fg.damaged_facet_count(m, path)
+    elif name == "remedy_crack_patterns":
+        fg.remedy_crack_patterns(m, path)
     elif name == "crosscheck_curves":
         from .report import plot_engine_pairs
         pairs = ctx.table("crosscheck")
@@ -476,6 +506,11 @@ def winkler_statements(winkler: pd.DataFrame) -> list[str]:
         lines.append(f"- {r['case']}, {r['engine']}, {r['measure']}: model {model} against the "
                      f"experiment's {scale * r['experiment']:.4g} {unit}: ratio {r['ratio']:.3f}, "
                      f"{verdict} (within 10 %: {'yes' if bool(r['agrees']) else 'no'})")
+        if pd.notna(r.get("continuum", np.nan)):
+            lines.append(f"  - linear elasticity (plane-stress finite elements of the same L, E, "
+                         f"nu, supports and load strip): {scale * r['continuum']:.4g} {unit}; "
+                         f"model / elastic {r['model_over_continuum']:.3f}, experiment / elastic "
+                         f"{r['experiment_over_continuum']:.3f}")
     return lines
 
 
@@ -532,7 +567,9 @@ def report(ctx: Context, path: str) -> None:
                                                                       "damaged_facets"]),
                 ("Smooth start and particle size (Fig. 7)", ["t0", "particle_size"],
                  ["fig7_ramp_particle_size"]),
-                ("Remedies of the loading-area cracking", ["remedy", "remedy_sensitivity"], []),
+                ("Remedies of the loading-area cracking", ["remedy", "remedy_elastic",
+                                                          "remedy_sensitivity"],
+                 ["remedy_crack_patterns"]),
                 ("Engine cross-check", ["crosscheck"], ["crosscheck_curves"]),
                 ("Winkler's L-panel: calibration", ["calibration", "scaling_check"],
                  ["calibration_fit", "scaling_check_curves"]),
