@@ -169,6 +169,9 @@ def test_loading_area_share():
     dissipated = np.array([1.0, 2.0, 3.0, 4.0, 10.0])
     assert ms.loading_area_share(centroids, dissipated, SPECIMEN) == pytest.approx(6 / 20)
     assert np.isnan(ms.loading_area_share(centroids, np.zeros(5), SPECIMEN))
+    # an elastic zone of 0.02 m: the loading area reaches 0.05 m beyond it (here all but the last)
+    assert ms.loading_area_share(centroids, dissipated, SPECIMEN, elastic_zone_m=0.02) == \
+        pytest.approx(10 / 20)
 
 
 def test_damaged_facet_history():
@@ -199,6 +202,11 @@ def test_run_measures_and_table(tmp_path):
     assert row["crack_direction_deg"] == ms.crack_direction_near_corner(c, mesh.facet_area, damage, SPECIMEN)
     assert row["crack_branches"] == ms.crack_branches(c, mesh.facet_area, damage, SPECIMEN, 0.05)
     assert row["loading_area_share"] == pytest.approx(ms.loading_area_share(c, dissipated, SPECIMEN))
+    zoned = ms.run_measures(write_run(str(tmp_path / "zone"), {**info, "elastic_zone_m": 0.1}, u, f,
+                                      mesh, damage, dissipated))
+    assert zoned["loading_area_share"] == pytest.approx(
+        ms.loading_area_share(c, dissipated, SPECIMEN, elastic_zone_m=0.1))
+    assert zoned["loading_area_share"] > row["loading_area_share"]
     assert row["n_damaged_final"] == int((damage > 0.5).sum()) and row["complete"] is True
     assert row["first_peak_force_N"] == pytest.approx(9e3)
     runs = [{"id": "r1", "group": "rate_series", "folder": folder},

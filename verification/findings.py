@@ -75,8 +75,9 @@ REASONABLE_MATCH_PCT = 10.0
 # one can eliminate cracking from the loading area ..."). The variants named as the remedies.
 REMEDIES = ("platen", "elastic zone")
 # "eliminate cracking from the loading area": below 5 % of the dissipated energy within
-# measures.LOADING_AREA_RADIUS_M of the load strip, half the share read as "cracking in the area of
-# applied load", at each rate >= 0.74 m/s the remedy group has.
+# measures.LOADING_AREA_RADIUS_M of the load strip (of an elastic zone's edge, where the load enters
+# the concrete that can crack: measures.loading_area_share), half the share read as "cracking in
+# the area of applied load", at each rate >= 0.74 m/s the remedy group has.
 REMEDIED_SHARE = 0.05
 # A remedy changes only the loading, not the quasi-static strength: its mean quasi-static peak
 # within 2 % of the reference's (the target of the remedies' issue, twice "no effect").

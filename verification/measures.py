@@ -246,15 +246,19 @@ def crack_branches(centroid, area, damage, specimen: dict, l_min: float,
 
 
 def loading_area_share(centroid, dissipated, specimen: dict,
-                       radius_m: float = LOADING_AREA_RADIUS_M) -> float:
+                       radius_m: float = LOADING_AREA_RADIUS_M, elastic_zone_m: float = 0.0) -> float:
     """Share of the total dissipated energy dissipated by facets whose centroid is within
-    radius_m * scale of the load strip segment (distance in the x-y plane):
-    sum(D_k, dist_k <= R) / sum(D_k). NaN when nothing was dissipated."""
+    R = radius_m * scale + elastic_zone_m of the load strip segment (distance in the x-y plane):
+    sum(D_k, dist_k <= R) / sum(D_k). NaN when nothing was dissipated. With an elastic zone
+    (facets within elastic_zone_m of the strip never damage, lattice_ref/materials.py) the load
+    enters the concrete that can crack at the zone's edge, so the loading area reaches radius_m
+    beyond it: a zone of the measure's own radius would otherwise pass by construction (the 15 mm
+    L with a 50 mm zone: 0 % within 50 mm, 22-48 % within 100 mm)."""
     xy = np.asarray(centroid, float)[:, :2]
     dissipated = np.asarray(dissipated, float)
     x0, x1, y = load_strip_xy(specimen)
     dx = np.maximum(np.maximum(x0 - xy[:, 0], xy[:, 0] - x1), 0.0)
-    near = np.hypot(dx, xy[:, 1] - y) <= radius_m * specimen["scale"]
+    near = np.hypot(dx, xy[:, 1] - y) <= radius_m * specimen["scale"] + elastic_zone_m
     total = dissipated.sum()
     return float(dissipated[near].sum() / total) if total > 0 else np.nan
 
@@ -295,8 +299,9 @@ def run_measures(folder: str, work_displacement_m: float = WORK_DISPLACEMENT_M) 
         row["crack_branches"] = crack_branches(mesh.facet_centroid, mesh.facet_area, damage,
                                                specimen, run["l_min_m"])
         if "dissipated_J" in facets:
-            row["loading_area_share"] = loading_area_share(mesh.facet_centroid,
-                                                           facets["dissipated_J"], specimen)
+            row["loading_area_share"] = loading_area_share(
+                mesh.facet_centroid, facets["dissipated_J"], specimen,
+                elastic_zone_m=float(run.get("elastic_zone_m") or 0.0))
     return {**row, **{key: run.get(key) for key in RUN_FIELDS}}
 
 
