@@ -14,6 +14,7 @@ DIAGONAL = ((0.25, 0.25), (0.05, 0.45))
 CRACKS = {0.25e-3: (HORIZONTAL,), 0.1: (DIAGONAL,), 2.4: (VERTICAL, HORIZONTAL)}
 LOAD_SHARE = {0.25e-3: 0.0, 0.1: 0.05, 2.4: 0.3}
 SEEDS = {"yade": (1, 2, 3), "lattice_ref": (1, 2)}
+PLATEN_ELASTIC = 1.2     # elastic first peak with the platen, per BASE peak (without: 0.9)
 CHANGE = {("E", 1): 0.10, ("E", 2): 0.14, ("rho", 1): 0.0, ("rho", 2): 0.02}
 
 
@@ -48,8 +49,16 @@ def study(tmp_path_factory):
     for seed in (1, 2):
         runs.append(make_run(root, f"t0-s{seed}", "ramp", "yade", 2.4, seed, 0.8 * BASE[2.4],
                              variant="t0 1e-4", ramp_t0_s=1e-4))
-        runs.append(make_run(root, f"platen-s{seed}", "remedy", "lattice_ref", 2.4, seed,
-                             0.7 * BASE[2.4], variant="platen", load_share=0.1))
+        runs.append({**make_run(root, f"platen-s{seed}", "remedy", "lattice_ref", 2.4, seed,
+                                0.7 * BASE[2.4], variant="platen", load_share=0.1),
+                     "remedy": "platen"})
+        reference = next(r for r in runs if r["id"] == f"lattice_ref-2.4-s{seed}")
+        runs.append({**reference, "group": "remedy"})       # the remedy group lists its reference
+        elastic = next(r for r in runs if r["id"] == f"el-2.4-s{seed}")
+        runs.append({**elastic, "group": "remedy"})
+        runs.append({**make_run(root, f"platen-el-s{seed}", "remedy", "yade", 2.4, seed,
+                                PLATEN_ELASTIC * BASE[2.4] * (1 + 0.01 * seed), elastic=True,
+                                variant="platen elastic"), "remedy": "platen"})
         for l_min, factor in ((0.0125, 0.9), (0.05, 1.2)):
             runs.append(make_run(root, f"lmin{l_min:g}-s{seed}", "particle_size", "yade", 2.4,
                                  seed, factor * BASE[2.4] * (1 + 0.01 * seed), l_min=l_min))
@@ -142,6 +151,26 @@ def test_t0_and_particle_size_tables(study):
     assert remedy.loc["platen", "change_of_means_pct"] == pytest.approx(100 * (0.7 * 30e3 / lat - 1))
 
 
+def test_remedy_elastic_table(study):
+    elastic = tables.remedy_elastic_table(study)
+    assert sorted(elastic["remedy"]) == ["none", "platen"] and (elastic["engine"] == "yade").all()
+    none, platen = _row(elastic, remedy="none"), _row(elastic, remedy="platen")
+    assert none["elastic_first_peak_N_mean"] == pytest.approx(0.9 * 30e3 * 1.015)
+    assert platen["elastic_first_peak_N_n"] == 2
+    assert platen["change_of_means_pct"] == pytest.approx(100 * (PLATEN_ELASTIC / 0.9 - 1))
+    assert none["change_of_means_pct"] == pytest.approx(0.0)
+
+
+def test_remedy_crack_patterns_has_a_row_per_remedy(study, tmp_path, monkeypatch):
+    drawn = {}
+    monkeypatch.setattr(figures, "_save", lambda fig, path: drawn.update(
+        titles=[ax.get_title() for ax in fig.axes], cracked=[len(ax.collections) for ax in fig.axes]))
+    figures.remedy_crack_patterns(study, str(tmp_path / "remedy.png"))
+    # the damage runs of the remedy group: lattice_ref at 2.4 m/s without and with the platen
+    assert drawn["titles"] == ["none, 2.4 m/s", "platen, 2.4 m/s"]
+    assert drawn["cracked"] == [1, 1]
+
+
 def test_crack_table(study):
     cracks = tables.crack_table(study)
     assert len(cracks) == len(RATES) * len(SEEDS)
@@ -186,7 +215,8 @@ def test_figures_are_written(study, tmp_path):
              "cracks.png": lambda p: figures.crack_patterns(study, p),
              "fig7.png": lambda p: figures.ramp_and_particle_size_curves(study, p),
              "winkler.png": lambda p: figures.winkler_curve(study, curve, p),
-             "damaged.png": lambda p: figures.damaged_facet_count(study, p)}
+             "damaged.png": lambda p: figures.damaged_facet_count(study, p),
+             "remedy.png": lambda p: figures.remedy_crack_patterns(study, p)}
     for name, call in calls.items():
         path = tmp_path / name
         call(str(path))

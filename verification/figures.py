@@ -15,7 +15,7 @@ from lattice_ref.mesh import Mesh  # noqa: E402
 from lattice_ref.results import read_results  # noqa: E402
 
 from .measures import DAMAGE_THRESHOLD, damaged_facet_history  # noqa: E402
-from .tables import ENGINES, select  # noqa: E402
+from .tables import ENGINES, column, select  # noqa: E402
 
 STYLE = {"yade": {"color": "tab:blue"}, "lattice_ref": {"color": "tab:orange"}}
 
@@ -122,11 +122,31 @@ def _outline(ax, specimen: dict):
     ax.plot([0, w, w, w - w1, w - w1, 0, 0], [d, d, d - d1, d - d1, 0, 0, d], color="0.4", lw=0.6)
 
 
+def _crack_panel(ax, folder: str, title: str, threshold: float) -> None:
+    """One run's facet polygons with damage > threshold projected on x-y, coloured by damage,
+    drawn with edges: a crack's facets cross the thickness, so their projections are slivers."""
+    ax.set_aspect("equal")
+    ax.set_title(title, fontsize=8)
+    if folder is None:
+        return
+    res, mesh = read_results(folder), Mesh.read(folder)
+    _outline(ax, res["run"]["specimen"])
+    d = res["facets"]["damage"][mesh.polygon_facet]
+    keep = np.flatnonzero(d > threshold)
+    polys = [mesh.polygon_vertices[mesh.polygon_offsets[p]:mesh.polygon_offsets[p + 1], :2]
+             for p in keep]
+    ax.add_collection(PolyCollection(polys, array=d[keep], cmap="inferno_r", clim=(0, 1),
+                                     edgecolors="face", linewidths=0.6))
+    ax.autoscale_view()
+
+
+def _first_folder(runs: pd.DataFrame):
+    return runs["folder"].iloc[0] if not runs.empty else None
+
+
 def crack_patterns(table: pd.DataFrame, path: str, threshold: float = DAMAGE_THRESHOLD) -> None:
-    """Paper Fig. 5: facet polygons with damage > threshold projected on x-y, coloured by
-    damage, a panel per rate (columns) and engine (rows), for the lowest seed of each. The
-    polygons are drawn with edges: a crack's facets cross the thickness, so their projections
-    are slivers."""
+    """Paper Fig. 5: the damaged facets (_crack_panel), a panel per rate (columns) and engine
+    (rows), for the lowest seed of each (rate series, reference)."""
     runs = select(table, "rate_series", reference=True).sort_values("seed")
     rates = sorted(runs["rate_m_s"].unique())
     engines = [e for e in ENGINES if e in set(runs["engine"])]
@@ -134,20 +154,27 @@ def crack_patterns(table: pd.DataFrame, path: str, threshold: float = DAMAGE_THR
     for row, engine in zip(axes, engines):
         for ax, rate in zip(row, rates):
             hit = runs[(runs["engine"] == engine) & (runs["rate_m_s"] == rate)]
-            ax.set_aspect("equal")
-            ax.set_title(f"{engine} {rate:g} m/s", fontsize=8)
-            if hit.empty:
-                continue
-            folder = hit["folder"].iloc[0]
-            res, mesh = read_results(folder), Mesh.read(folder)
-            _outline(ax, res["run"]["specimen"])
-            d = res["facets"]["damage"][mesh.polygon_facet]
-            keep = np.flatnonzero(d > threshold)
-            polys = [mesh.polygon_vertices[mesh.polygon_offsets[p]:mesh.polygon_offsets[p + 1], :2]
-                     for p in keep]
-            ax.add_collection(PolyCollection(polys, array=d[keep], cmap="inferno_r", clim=(0, 1),
-                                             edgecolors="face", linewidths=0.6))
-            ax.autoscale_view()
+            _crack_panel(ax, _first_folder(hit), f"{engine} {rate:g} m/s", threshold)
+    _save(fig, path)
+
+
+def remedy_crack_patterns(table: pd.DataFrame, path: str,
+                          threshold: float = DAMAGE_THRESHOLD) -> None:
+    """The damaged facets (_crack_panel) of the remedy runs without a parameter change (group
+    "remedy", damage): a panel per rate (columns) and remedy (rows: none first), YADE where it
+    ran (else lattice_ref), the lowest seed of each."""
+    runs = select(table, "remedy")
+    runs = runs[column(runs, "parameter").isna()].sort_values("seed")
+    runs = runs.assign(remedy=column(runs, "remedy").fillna("none"))
+    engine = next((e for e in ENGINES if e in set(runs["engine"])), None)
+    runs = runs[runs["engine"] == engine]
+    rates = sorted(runs["rate_m_s"].unique())
+    remedies = sorted(runs["remedy"].unique(), key=lambda r: (r != "none", r))
+    fig, axes = _panels(len(rates), rows=max(len(remedies), 1), size=(3.0, 3.2))
+    for row, remedy in zip(axes, remedies):
+        for ax, rate in zip(row, rates):
+            hit = runs[(runs["remedy"] == remedy) & (runs["rate_m_s"] == rate)]
+            _crack_panel(ax, _first_folder(hit), f"{remedy}, {rate:g} m/s", threshold)
     _save(fig, path)
 
 

@@ -19,7 +19,8 @@ STUDY_TAGS = ("id", "group", "engine", "specimen", "rate_m_s", "seed", "l_min_m"
 REFERENCE_GROUPS = ("rate_series", "parametric")  # where the per-seed reference runs are listed
 
 
-def _col(table: pd.DataFrame, name: str, default) -> pd.Series:
+def column(table: pd.DataFrame, name: str, default=None) -> pd.Series:
+    """The column ``name`` of ``table``, or ``default`` everywhere where the table lacks it."""
     return table[name] if name in table else pd.Series(default, index=table.index)
 
 
@@ -29,12 +30,12 @@ def select(table: pd.DataFrame, groups=None, reference=None, elastic=False) -> p
     both). Missing tag columns select nothing (tags absent: no run of that kind)."""
     keep = pd.Series(True, index=table.index)
     if groups is not None:
-        keep &= _col(table, "group", None).isin([groups] if isinstance(groups, str) else groups)
+        keep &= column(table, "group", None).isin([groups] if isinstance(groups, str) else groups)
     if elastic is not None:
-        keep &= _col(table, "elastic", False).fillna(False).astype(bool) == elastic
+        keep &= column(table, "elastic", False).fillna(False).astype(bool) == elastic
     if reference is not None:
-        is_ref = (_col(table, "variant", None) == "reference") \
-            & (_col(table, "ramp_t0_s", np.nan).fillna(0.0) == 0.0)
+        is_ref = (column(table, "variant", None) == "reference") \
+            & (column(table, "ramp_t0_s", np.nan).fillna(0.0) == 0.0)
         keep &= is_ref == reference
     out = table[keep]
     return out.drop_duplicates("folder") if "folder" in out else out
@@ -112,7 +113,7 @@ def sensitivity_table(table: pd.DataFrame) -> pd.DataFrame:
     100 (P_variant / P_reference - 1) in percent, and reported as its mean and std over the
     seeds; also the change of the means, 100 (mean P_variant / mean P_reference - 1)."""
     variants = select(table, "parametric")
-    variants = variants[_col(variants, "parameter", None).notna()]
+    variants = variants[column(variants, "parameter", None).notna()]
     paired = _paired_change(variants, select(table, REFERENCE_GROUPS, reference=True),
                             ["engine", "specimen", "rate_m_s", "seed", "l_min_m"], "reference")
     rows = []
@@ -175,13 +176,32 @@ def remedy_table(table: pd.DataFrame) -> pd.DataFrame:
     return comparison_table(table, "remedy", "variant")
 
 
+def remedy_elastic_table(table: pd.DataFrame) -> pd.DataFrame:
+    """The elastic model's first peak (measures.first_peak) under each remedy: the elastic runs
+    of group "remedy" (remedy "none": without one) per engine and rate, mean, std and n over
+    seeds, and the change of the mean against the elastic runs without a remedy,
+    100 (mean P1 / mean P1_none - 1). The elastic zone has no elastic runs of its own: with every
+    facet elastic it changes nothing."""
+    runs = select(table, "remedy", elastic=True)
+    runs = runs.assign(remedy=column(runs, "remedy", None).fillna("none"))
+    rows = []
+    for (engine, rate), g in runs.groupby(["engine", "rate_m_s"]):
+        none = g.loc[g["remedy"] == "none", "first_peak_force_N"].mean()
+        for remedy, h in g.groupby("remedy"):
+            rows.append({"engine": engine, "rate_m_s": rate, "remedy": remedy,
+                         **_stats(h["first_peak_force_N"], "elastic_first_peak_N"),
+                         "change_of_means_pct": 100 * (h["first_peak_force_N"].mean() / none - 1)})
+    return pd.DataFrame(rows, columns=_columns(["engine", "rate_m_s", "remedy"],
+                                               ["elastic_first_peak_N"], ["change_of_means_pct"]))
+
+
 def remedy_sensitivity_table(table: pd.DataFrame) -> pd.DataFrame:
     """The parametric sensitivity under a remedy (paper Fig. 3 with the remedy): each run of group
     "remedy" with a changed parameter against the same seed's run of that remedy alone (same
     engine, specimen, rate, l_min): 100 (P / P_remedy - 1) in percent, mean, std and n over seeds."""
     runs = select(table, "remedy")
-    runs = runs[_col(runs, "remedy", None).notna()]
-    changed = _col(runs, "parameter", None).notna()
+    runs = runs[column(runs, "remedy", None).notna()]
+    changed = column(runs, "parameter", None).notna()
     paired = _paired_change(runs[changed], runs[~changed],
                             ["engine", "specimen", "rate_m_s", "seed", "l_min_m", "remedy"], "remedy")
     rows = [{"remedy": remedy, "parameter": parameter, "factor": factor, "engine": engine,
