@@ -42,14 +42,23 @@ def _runs(plan, group, **tags):
             if all(plan.runs[i].tags[k] == v for k, v in tags.items())]
 
 
+def test_a_misspelt_default_is_refused(tmp_path):
+    study = tmp_path / "s.yaml"
+    study.write_text(f"inherit: {FULL}\ndefaults: {{seed: 1, quasi_static: {{stop-fraction: 0.05}}}}\n")
+    with pytest.raises(st.StudyError, match="defaults"):
+        st.load_plan(str(study))
+
+
 def test_group_counts_of_the_full_study(full):
     count = {g: len(m) for g, m in full.groups.items()}
     assert count == {"rate_series": 6 * 5 + 6 * 3, "parametric": 6 * 3 * 5, "elastic": 3 * 3 + 3,
                      "ramp": 3 * 3, "particle_size": 2 * 3 * 3, "crosscheck": 2 * 2 * 3 + 2,
                      "scaling_check": 4, "winkler": 4, "winkler_size": 3,
-                     "remedy": 6 * 3 * 3 + 2 * 3 * 4}
-    # the remedy group's references are the rate series' runs
-    assert len(full.runs) == 48 + 72 + 12 + 9 + 12 + 14 + 4 + 4 + 3 + 6 * 3 * 2 + 2 * 3 * 4
+                     "remedy": 6 * 3 * 3 + 2 * 3 * 4 + 5 * 3 * 2}
+    # the remedy group's references are the rate series' runs, its elastic runs at 0.1, 1.0 and
+    # 2.4 m/s those of group elastic
+    assert len(full.runs) == (48 + 72 + 12 + 9 + 12 + 14 + 4 + 4 + 3 + 6 * 3 * 2 + 2 * 3 * 4
+                              + 5 * 3 * 2 - 3 * 3)
     assert list(full.calibrations) == ["winkler"] and full.jobs == len(full.runs) + 1
     yade = _runs(full, "rate_series", engine="yade")
     assert sorted({r.tags["rate_m_s"] for r in yade}) == PAPER_RATES
@@ -143,8 +152,11 @@ def test_stop_options_are_data(full):
     otherwise; editing the defaults changes every such command (a YAML edit)."""
     def option(run, name):
         return run.args[run.args.index(name) + 1] if name in run.args else None
+    whole_curves = {"crosscheck", "scaling_check", "winkler", "winkler_size"}
     for run in full.runs.values():
-        assert option(run, "--stop-fraction") == "0" and option(run, "--u-end") is not None
+        after_peak = run.tags["rate_m_s"] < 0.01 and not whole_curves & set(run.groups)
+        assert option(run, "--stop-fraction") == ("0.05" if after_peak else "0"), run.id
+        assert option(run, "--u-end") is not None
     assert option(full.runs["yade/l15/v2.4/s1"], "--u-end") == "0.002"
     assert option(full.runs["yade/l15/v2.4/s1"], "--stop-dissipation") == "0.02"   # the end rule
     assert option(full.runs["yade/l15/v1/elastic/s1"], "--u-end") == "0.001"      # group
@@ -161,6 +173,9 @@ def test_stop_options_are_data(full):
     run = plan.runs["yade/l15/v2.4/s1"]
     assert option(run, "--stop-fraction") == "0.1" and option(run, "--stop-dissipation") == "0.05"
     assert option(plan.runs["yade/panel/l15/v0.00025/fit/s2"], "--stop-dissipation") is None
+    # quasi-static runs: quasi_static_options over the defaults' options
+    assert option(plan.runs["yade/l15/v0.00025/s1"], "--stop-fraction") == "0.05"
+    assert option(plan.runs["yade/l15/v0.00025/s1"], "--stop-dissipation") == "0.05"
 
 
 def test_remedy_group(full):

@@ -64,6 +64,7 @@ groups:
       - {engine: yade, rate: [0.25e-3, 2.4], variant: [reference, platen, elastic zone]}
       - {engine: yade, rate: 2.4, variant: [platen + ft x1.5, platen + Gt x1.5, elastic zone + ft x1.5,
                                             elastic zone + Gt x1.5]}
+      - {engine: yade, rate: 2.4, variant: [elastic, platen elastic], options: {u-end: 2.4e-4}}
 
 calibrations:
   winkler:

@@ -7,7 +7,8 @@ verification.tables.STUDY_TAGS, one row per run and group).
     python3 -m verification.study --check-experiments FILE     (exit 2 naming the bad column)
 
 A study file (study.yaml documents the keys) has ``paths`` (runs, report), ``engines`` (command,
-accept_exit), ``setups`` (specimen and --set values), ``defaults`` (setup, l_min, seed, options),
+accept_exit), ``setups`` (specimen and --set values), ``defaults`` (setup, l_min, seed, options and, for
+rates below the quasi-static threshold, quasi_static_options over them),
 ``variants``, ``groups`` (each a list of run blocks; ``enabled: false`` plans nothing of it) and
 ``calibrations``. A file with ``inherit: OTHER.yaml`` takes every top-level section it does not
 give from OTHER (relative to itself); ``groups`` and ``calibrations`` are inherited by name (a
@@ -43,6 +44,7 @@ QUICK_YAML = os.path.join("verification", "study-quick.yaml")
 
 ENGINES = ("yade", "lattice_ref")
 AXES = ("engine", "setup", "l_min", "rate", "variant", "dt_safety", "seed")  # product order
+DEFAULT_KEYS = ("setup", "l_min", "seed", "options", "quasi_static_options")
 BLOCK_KEYS = (*AXES, "options", "dt_from")
 GROUP_KEYS = ("runs", "options", "enabled", "title")
 VARIANT_KEYS = ("id", "parameter", "factor", "set", "elastic", "ramp_t0", "options", "fit", "remedy")
@@ -314,7 +316,9 @@ def _make_run(study, case: _Case, group_options: dict, block: dict, where: str) 
             raise StudyError(f"{study['file']}: variants.{case.variant}: a parameter needs a factor")
         sets[parameter] = factor * _material_value(setup, parameter, f"variants.{case.variant}")
     sets.update(variant.get("set") or {})
-    options = {**(study.get("defaults") or {}).get("options", {}), **group_options,
+    defaults = study.get("defaults") or {}
+    quasi_static = defaults.get("quasi_static_options", {}) if case.rate < QUASI_STATIC_RATE else {}
+    options = {**defaults.get("options", {}), **quasi_static, **group_options,
                **(block.get("options") or {}), **(variant.get("options") or {})}
     ramp_t0 = float(variant.get("ramp_t0", 0.0))
     elastic = bool(variant.get("elastic", False))
@@ -390,6 +394,7 @@ def expand(study: dict) -> Plan:
     a dt_from or fit that names nothing, two different runs of one id."""
     file = study.get("file", "study")
     _check_keys(study, (*TOP_KEYS, "file"), file)
+    _check_keys(study.get("defaults") or {}, DEFAULT_KEYS, f"{file}: defaults")
     paths = _check_keys(study.get("paths") or {}, ("runs", "report"), f"{file}: paths")
     if set(paths) != {"runs", "report"}:
         raise StudyError(f"{file}: paths needs runs and report")

@@ -51,6 +51,15 @@ defaults:
     # 1088/1479/3055 once the cracking has ended). An elastic run never stops by it (no dissipation).
     stop-fraction: 0               # post-peak stop (lattice_ref.stopping.PostPeakStop), 0 = off
     stop-dissipation: 0.02
+  # Over those, at the quasi-static rate (< 0.01 m/s): the run also ends once the load has fallen below
+  # 5 % of its peak over the same window. Without inertia nothing drives a crack once the specimen
+  # has come apart; what follows is the slow opening of the separated crack, on which the cracking-ended
+  # rule does not fire (YADE, l_min 15 mm, seeds 1-3, to 2 mm: the load first falls below 5 % at
+  # 0.9-1.1 mm, and 11-15 % of the energy is dissipated after that), and, with the elastic zone, a
+  # second crack around the zone at 1.5 mm (seed 1). It about halves the cost of the quasi-static runs
+  # (YADE 15 mm: 490-810 s to 2 mm). Groups that compare whole curves set stop-fraction 0.
+  quasi_static_options:
+    stop-fraction: 0.05
 
 # Named variants of a case. parameter/factor: --set parameter = factor x the setup's value (the paper's
 # default where the setup does not set it; "E x1.5" is E0 x 1.5 at fixed nu). set: absolute --set values.
@@ -79,6 +88,7 @@ variants:
   platen + Gt x1.5: {id: platen-Gt1.5, remedy: platen, parameter: Gt, factor: 1.5, options: {platen: "0.02"}}
   elastic zone + ft x1.5: {id: ezone-ft1.5, remedy: elastic zone, parameter: ft, factor: 1.5, options: {elastic-zone: 0.05}}
   elastic zone + Gt x1.5: {id: ezone-Gt1.5, remedy: elastic zone, parameter: Gt, factor: 1.5, options: {elastic-zone: 0.05}}
+  platen elastic: {id: platen-elastic, remedy: platen, elastic: true, options: {platen: "0.02"}}
 
 rates: &rates [0.25e-3, 0.1, 0.35, 0.74, 1.0, 2.4]   # the paper's (section 3.1); 0.25 mm/s is quasi-static
 
@@ -103,7 +113,7 @@ groups:
     runs:
       - {engine: yade, rate: [0.1, 2.4], seed: [1, 2, 3], l_min: [0.0075, 0.015, 0.03]}
   crosscheck:                      # 6. the engine cross-check (was verification/crosscheck.py): both
-    options: {u-end: 4.0e-4, stop-dissipation: null}    # engines to the same end
+    options: {u-end: 4.0e-4, stop-dissipation: null, stop-fraction: 0}    # engines to the same end
     runs:
       - {engine: yade, setup: small, l_min: 0.01, rate: 2.4, variant: [elastic, reference],
          dt_safety: [0.8, 0.4, 0.2]}
@@ -113,16 +123,16 @@ groups:
       # (both by the rate, < 0.01 m/s: lattice_ref solves statically, YADE scales the masses)
       - {engine: [yade, lattice_ref], setup: small, l_min: 0.01, rate: 2.5e-4}
   scaling_check:                   # 7. F_lambda(u) = lambda F_1(u / lambda), once, on a small case
-    options: {stop-dissipation: null}
+    options: {stop-dissipation: null, stop-fraction: 0}
     runs:
       - {engine: [yade, lattice_ref], setup: panel, l_min: 0.03, rate: 0.25e-3,
          variant: [scaling 1, scaling 1.3]}
   winkler:                         # 7. predictions with the fitted values: other seeds
-    options: {u-end: 1.1e-3, stop-dissipation: null}   # the experiment's curve ends at 1 mm
+    options: {u-end: 1.1e-3, stop-dissipation: null, stop-fraction: 0}   # the experiment's curve ends at 1 mm
     runs:
       - {engine: yade, setup: panel, rate: 0.25e-3, seed: [2, 3, 4, 5], variant: fitted}
   winkler_size:                    # 7. ... and other particle sizes (seed 1; 15 mm is the fit's own case)
-    options: {u-end: 1.1e-3, stop-dissipation: null}
+    options: {u-end: 1.1e-3, stop-dissipation: null, stop-fraction: 0}
     runs:
       - {engine: yade, setup: panel, rate: 0.25e-3, seed: 1, l_min: [0.01, 0.015, 0.02], variant: fitted}
   remedy:                          # 8. remedies of the loading-area cracking: a glued steel platen 20 mm
@@ -130,6 +140,10 @@ groups:
       - {engine: yade, rate: *rates, seed: [1, 2, 3], variant: [reference, platen, elastic zone]}
       - {engine: yade, rate: [1.0, 2.4], seed: [1, 2, 3],
          variant: [platen + ft x1.5, platen + Gt x1.5, elastic zone + ft x1.5, elastic zone + Gt x1.5]}
+      # the elastic model's first peak without and with the platen (an elastic zone changes nothing
+      # in a model whose facets are all elastic); u-end as in group elastic, whose runs these share
+      - {engine: yade, rate: [0.1, 0.35, 0.74, 1.0, 2.4], seed: [1, 2, 3], variant: [elastic, platen elastic],
+         options: {u-end: 1.0e-3}}
 
 # 7. Identification of ft and Gt on Winkler's curve (verification/calibration.py): the peak load and the
 # work of the load up to work_displacement. The facet law is positively homogeneous of degree one under
@@ -143,7 +157,7 @@ calibrations:
     l_min: 0.015
     seed: 1
     rate: 0.25e-3
-    options: {u-end: 0.6e-3, stop-dissipation: null}   # W_1 is needed up to work_displacement / lambda
+    options: {u-end: 0.6e-3, stop-dissipation: null, stop-fraction: 0}   # W_1 is needed up to work_displacement / lambda
     ft0: 1.2e6                     # the runs' tensile strength; the fitted ft is lambda ft0 (the quick
                                    # study's fit: ft 1.5 MPa; lambda > 1 keeps the runs short)
     l_t_bounds: [0.15, 3.0]        # m, the brittleness searched (snap-back below about 0.1 m at 15 mm)
