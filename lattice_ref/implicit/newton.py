@@ -28,7 +28,9 @@ class Tolerances:
     energy: float = 1e-10        # relative energy norm |dq . R|
     force_abs: float = 1e-8      # N, absolute floor of the force criterion
     max_iterations: int = 40     # Newton iterations before the step is cut
-    robust_factor: int = 10      # robust retries: exact secant, no acceleration, this x iterations
+    robust_factor: int = 5       # robust retries: exact secant, no acceleration, this x iterations
+                                 # (the static tension prism needs 144 in one step; on the 15 mm
+                                 # quasi-static L none converged in 400: 10 cost it 60 s more)
     linear: float = 1e-12        # relative residual of the preconditioned CG solves
     stiffness_floor: float = 1e-6  # iteration matrix uses max(1 - D, floor) (damage-law.md 3)
     anderson: int = 5            # depth of the Anderson acceleration of the secant iteration (0: off)
