@@ -54,11 +54,11 @@ def test_group_counts_of_the_full_study(full):
     assert count == {"rate_series": 6 * 5 + 6 * 3, "parametric": 6 * 3 * 5, "elastic": 3 * 3 + 3,
                      "ramp": 3 * 3, "particle_size": 2 * 3 * 3, "crosscheck": 2 * 2 * 3 + 2,
                      "scaling_check": 4, "winkler": 4, "winkler_size": 3,
-                     "remedy": 6 * 3 * 3 + 2 * 3 * 4 + 5 * 3 * 2}
+                     "remedy": 6 * 3 * 3 + 2 * 3 * 4 + 5 * 3 * 2 + 3 * 3}
     # the remedy group's references are the rate series' runs, its elastic runs at 0.1, 1.0 and
     # 2.4 m/s those of group elastic
     assert len(full.runs) == (48 + 72 + 12 + 9 + 12 + 14 + 4 + 4 + 3 + 6 * 3 * 2 + 2 * 3 * 4
-                              + 5 * 3 * 2 - 3 * 3)
+                              + 5 * 3 * 2 - 3 * 3 + 3 * 3)
     assert list(full.calibrations) == ["winkler"] and full.jobs == len(full.runs) + 1
     yade = _runs(full, "rate_series", engine="yade")
     assert sorted({r.tags["rate_m_s"] for r in yade}) == PAPER_RATES

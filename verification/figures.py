@@ -127,7 +127,8 @@ def _crack_panel(ax, folder: str, title: str, threshold: float) -> None:
     drawn with edges: a crack's facets cross the thickness, so their projections are slivers."""
     ax.set_aspect("equal")
     ax.set_title(title, fontsize=8)
-    if folder is None:
+    if folder is None:          # no such run: an empty panel
+        ax.axis("off")
         return
     res, mesh = read_results(folder), Mesh.read(folder)
     _outline(ax, res["run"]["specimen"])

@@ -89,6 +89,8 @@ variants:
   elastic zone + ft x1.5: {id: ezone-ft1.5, remedy: elastic zone, parameter: ft, factor: 1.5, options: {elastic-zone: 0.05}}
   elastic zone + Gt x1.5: {id: ezone-Gt1.5, remedy: elastic zone, parameter: Gt, factor: 1.5, options: {elastic-zone: 0.05}}
   platen elastic: {id: platen-elastic, remedy: platen, elastic: true, options: {platen: "0.02"}}
+  # the platen driven with the smooth start of Eq. (8) (driven abruptly, the steel's impact is its peak)
+  platen t0 0.1 ms: {id: platen-t0-0.1ms, remedy: "platen, t0 0.1 ms", ramp_t0: 1.0e-4, options: {platen: "0.02"}}
 
 rates: &rates [0.25e-3, 0.1, 0.35, 0.74, 1.0, 2.4]   # the paper's (section 3.1); 0.25 mm/s is quasi-static
 
@@ -144,6 +146,7 @@ groups:
       # in a model whose facets are all elastic); u-end as in group elastic, whose runs these share
       - {engine: yade, rate: [0.1, 0.35, 0.74, 1.0, 2.4], seed: [1, 2, 3], variant: [elastic, platen elastic],
          options: {u-end: 1.0e-3}}
+      - {engine: yade, rate: [0.74, 1.0, 2.4], seed: [1, 2, 3], variant: platen t0 0.1 ms}
 
 # 7. Identification of ft and Gt on Winkler's curve (verification/calibration.py): the peak load and the
 # work of the load up to work_displacement. The facet law is positively homogeneous of degree one under
