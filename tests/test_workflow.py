@@ -45,7 +45,7 @@ def test_slurm_profile_dry_run_plans_the_full_study(tmp_path):
                       env={"VERIFY_SLURM_ACCOUNT": "acct", "VERIFY_SLURM_PARTITION": "part"})
     assert proc.returncode == 0, proc.stderr + proc.stdout
     out = proc.stdout + proc.stderr
-    assert _job_count(out) == _planned_jobs(plan) == len(plan.runs) + 1 + 28      # 28: tables, figures, report
+    assert _job_count(out) == _planned_jobs(plan) == len(plan.runs) + 1 + 30      # 30: tables, figures, report
     for run in ("run_yade_l15_v2_4_s1", "run_lattice_ref_l15_v0_00025_s3",
                 "run_calibration_winkler", "table_findings", "figure_fig3_sensitivity"):
         assert re.search(rf"^{run}\s+1\s", out, re.M), run
