@@ -351,3 +351,17 @@ def test_quasi_static_load_does_not_depend_on_the_mass_scaling(tmp_path):
     print(f"\nquasi-static peaks at run rates 0.01 and 0.005 m/s: {peaks[0]:.2f} N, {peaks[1]:.2f} N "
           f"({peaks[0] / peaks[1] - 1:+.3%})")
     assert abs(peaks[0] / peaks[1] - 1) <= _lspecimen_module().QS_SCALING_AGREEMENT
+
+
+def test_no_yade_temp_folder_is_left_behind(tmp_path):
+    """YADE makes /tmp/yade-XXXXXX on import; yade_scripts removes it at exit, under the launcher
+    and under plain Python alike."""
+    script = tmp_path / "temp.py"
+    script.write_text(f"import os, sys\nsys.path.insert(0, {ROOT!r})\nimport yade_scripts\n"
+                      "from yade import O\nfolder = os.path.dirname(O.tmpFilename())\n"
+                      "print('FOLDER', folder, os.path.isdir(folder))\n")
+    for command in ([YADE, "-n", "-x", str(script)], ["/usr/bin/python3", str(script)]):
+        proc = subprocess.run(command, cwd=tmp_path, capture_output=True, text=True, timeout=300)
+        line = next(x for x in proc.stdout.splitlines() if x.startswith("FOLDER"))
+        _, folder, existed = line.split()
+        assert existed == "True" and not os.path.exists(folder), (command, folder)

@@ -4,7 +4,9 @@
 The scripts run under the YADE launcher (``yade -n -x script.py``) or under Debian's plain Python
 (``/usr/bin/python3 script.py``): YADE is then imported as a library from its module folder, and
 the launcher's TCP console and XMLRPC servers (yade-notes.md 7) are not started."""
+import atexit
 import os
+import shutil
 import sys
 import sysconfig
 
@@ -13,3 +15,15 @@ if "yade" not in sys.modules:       # plain Python: make YADE's modules importab
     if os.path.isdir(_YADE_PY) and _YADE_PY not in sys.path:
         sys.path.insert(1, _YADE_PY)
     os.environ.setdefault("OMP_NUM_THREADS", "1")     # as the launcher; before importing yade
+
+
+@atexit.register
+def remove_yade_temp_folder() -> None:
+    """YADE makes a folder /tmp/yade-XXXXXX when it is imported and leaves it behind at exit
+    (launcher and library alike; O.tmpFilename() names files in it): remove it."""
+    yade = sys.modules.get("yade")
+    if yade is None or not hasattr(yade, "O"):
+        return
+    folder = os.path.dirname(yade.O.tmpFilename())
+    if os.path.basename(folder).startswith("yade-"):
+        shutil.rmtree(folder, ignore_errors=True)
