@@ -46,8 +46,8 @@ def test_the_discrete_panel_is_within_15_percent_of_linear_elasticity():
     """The lattice's elastic stiffness of Winkler's panel at l_min 15 mm (seed 1; the model's
     rigid, non-rotating load platen) against the plane-stress continuum with the strip held in x:
     above it (rigid particles and a platen of whole particles wider than the strip constrain more)
-    by less than 15 % (measured: 73.5 against 67.1 kN/mm; 96 at 30 mm). The experiment's 40.4
-    kN/mm is 0.6 of it: the gap to the experiment is not the discrete model's."""
+    by less than 15 % (measured: 73.5 against 67.1 kN/mm; 96 at 30 mm). The experiment's 41.4
+    kN/mm is 0.62 of it: the gap to the experiment is not the discrete model's."""
     l_min = 0.015
     mesh = build_mesh(make_specimen("lpanel"), l_min, 1)
     problem = implicit.make_problem(mesh, ElasticLaw.from_macro(E=E, nu=NU, rho=2400.0),
