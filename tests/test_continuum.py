@@ -2,9 +2,9 @@
 panel) and the discrete model held to it."""
 import numpy as np
 import pytest
-import scipy.sparse.linalg as spla
 
 from lattice_ref import implicit
+from lattice_ref.implicit.timestep import unit_elastic_solution
 from lattice_ref.loading import LoadHistory
 from lattice_ref.material import ElasticLaw
 from lattice_ref.specimens import build_mesh, make_specimen
@@ -52,14 +52,7 @@ def test_the_discrete_panel_is_within_15_percent_of_linear_elasticity():
     mesh = build_mesh(make_specimen("lpanel"), l_min, 1)
     problem = implicit.make_problem(mesh, ElasticLaw.from_macro(E=E, nu=NU, rho=2400.0),
                                     LoadHistory(2.5e-4), implicit.QUASI_STATIC)
-    b = problem.boundary
-    K = problem.kin.stiffness(problem.elastic_diag).tocsr()
-    q = np.zeros(b.n_dofs)
-    q[b.prescribed] = b.prescribed_values(1.0)
-    q[b.free] = spla.splu(K[b.free][:, b.free].tocsc(), permc_spec="MMD_AT_PLUS_A", diag_pivot_thresh=0.0,
-                         options={"SymmetricMode": True}).solve(
-        -(K[b.free][:, b.prescribed] @ q[b.prescribed]))
-    lattice = b.load_force((K @ q)[b.prescribed])
+    _, lattice = unit_elastic_solution(problem)
     continuum = panel_stiffness(**PANEL, h=0.005)
     print(f"\nWinkler's panel, elastic stiffness: lattice (15 mm) {lattice / 1e6:.1f} kN/mm, "
           f"continuum {continuum / 1e6:.1f} kN/mm, ratio {lattice / continuum:.3f}")

@@ -154,7 +154,7 @@ def test_stop_options_are_data(full):
         return run.args[run.args.index(name) + 1] if name in run.args else None
     whole_curves = {"crosscheck", "scaling_check", "winkler", "winkler_size"}
     for run in full.runs.values():
-        after_peak = run.tags["rate_m_s"] < 0.01 and not whole_curves & set(run.groups)
+        after_peak = run.tags["rate_m_s"] < rc.QUASI_STATIC_RATE and not whole_curves & set(run.groups)
         assert option(run, "--stop-fraction") == ("0.05" if after_peak else "0"), run.id
         assert option(run, "--u-end") is not None
     assert option(full.runs["yade/l15/v2.4/s1"], "--u-end") == "0.002"

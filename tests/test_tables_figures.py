@@ -164,11 +164,12 @@ def test_remedy_elastic_table(study):
 def test_remedy_crack_patterns_has_a_row_per_remedy(study, tmp_path, monkeypatch):
     drawn = {}
     monkeypatch.setattr(figures, "_save", lambda fig, path: drawn.update(
-        titles=[ax.get_title() for ax in fig.axes], cracked=[len(ax.collections) for ax in fig.axes]))
+        titles=[ax.get_title() for ax in fig.axes],
+        cracked=[sum(len(c.get_paths()) for c in ax.collections) for ax in fig.axes]))
     figures.remedy_crack_patterns(study, str(tmp_path / "remedy.png"))
     # the damage runs of the remedy group: lattice_ref at 2.4 m/s without and with the platen
     assert drawn["titles"] == ["none, 2.4 m/s", "platen, 2.4 m/s"]
-    assert drawn["cracked"] == [1, 1]
+    assert all(n > 0 for n in drawn["cracked"])       # each panel draws its damaged facets
 
 
 def test_crack_table(study):

@@ -67,8 +67,8 @@ def panel_stiffness(width: float, depth: float, cutout_width: float, cutout_dept
     K = sp.csr_matrix((np.tile(k.ravel(), len(cells)),
                        (np.repeat(dofs, 8, axis=1).ravel(), np.tile(dofs, (1, 8)).ravel())),
                       shape=(n, n))
-    X, Y = x[:, None] + 0 * y, 0 * x[:, None] + y
-    X, Y, tol = X.ravel(), Y.ravel(), 1e-9 * h
+    X, Y = (a.ravel() for a in np.meshgrid(x, y, indexing="ij"))     # node coordinates
+    tol = 1e-9 * h
     bottom = np.flatnonzero((np.abs(Y) < tol) & (X <= width - cutout_width + tol))
     strip = np.flatnonzero((np.abs(Y - cutout_depth) < tol)
                            & (np.abs(X - (width - load_offset)) <= load_width / 2 + tol))

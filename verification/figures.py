@@ -15,7 +15,7 @@ from lattice_ref.mesh import Mesh  # noqa: E402
 from lattice_ref.results import read_results  # noqa: E402
 
 from .measures import DAMAGE_THRESHOLD, damaged_facet_history  # noqa: E402
-from .tables import ENGINES, column, select  # noqa: E402
+from .tables import ENGINES, column, remedy_runs, select  # noqa: E402
 
 STYLE = {"yade": {"color": "tab:blue"}, "lattice_ref": {"color": "tab:orange"}}
 
@@ -164,9 +164,8 @@ def remedy_crack_patterns(table: pd.DataFrame, path: str,
     """The damaged facets (_crack_panel) of the remedy runs without a parameter change (group
     "remedy", damage): a panel per rate (columns) and remedy (rows: none first), YADE where it
     ran (else lattice_ref), the lowest seed of each."""
-    runs = select(table, "remedy")
+    runs = remedy_runs(table)
     runs = runs[column(runs, "parameter").isna()].sort_values("seed")
-    runs = runs.assign(remedy=column(runs, "remedy").fillna("none"))
     engine = next((e for e in ENGINES if e in set(runs["engine"])), None)
     runs = runs[runs["engine"] == engine]
     rates = sorted(runs["rate_m_s"].unique())

@@ -176,14 +176,19 @@ def remedy_table(table: pd.DataFrame) -> pd.DataFrame:
     return comparison_table(table, "remedy", "variant")
 
 
+def remedy_runs(table: pd.DataFrame, elastic=False) -> pd.DataFrame:
+    """The runs of group "remedy" (select), their ``remedy`` tag "none" where they have none."""
+    runs = select(table, "remedy", elastic=elastic)
+    return runs.assign(remedy=column(runs, "remedy").fillna("none"))
+
+
 def remedy_elastic_table(table: pd.DataFrame) -> pd.DataFrame:
     """The elastic model's first peak (measures.first_peak) under each remedy: the elastic runs
     of group "remedy" (remedy "none": without one) per engine and rate, mean, std and n over
     seeds, and the change of the mean against the elastic runs without a remedy,
     100 (mean P1 / mean P1_none - 1). The elastic zone has no elastic runs of its own: with every
     facet elastic it changes nothing."""
-    runs = select(table, "remedy", elastic=True)
-    runs = runs.assign(remedy=column(runs, "remedy", None).fillna("none"))
+    runs = remedy_runs(table, elastic=True)
     rows = []
     for (engine, rate), g in runs.groupby(["engine", "rate_m_s"]):
         none = g.loc[g["remedy"] == "none", "first_peak_force_N"].mean()

@@ -19,17 +19,24 @@ def p_wave_speed(law, mesh=None) -> float:
     return math.sqrt(law.E0 / law.rho)
 
 
-def elastic_limit_displacement(problem, ft: float) -> float:
-    """u_el: the load-point displacement at which the linear static solution first reaches
-    E0 sqrt(eps_N^2 + alpha eps_T^2) = f_t on some facet that can damage (on any facet if none
-    can; a step-size estimate only)."""
-    b, kin = problem.boundary, problem.kin
-    K = kin.stiffness(problem.elastic_diag)
+def unit_elastic_solution(problem) -> tuple[np.ndarray, float]:
+    """The linear static solution for a unit load-point displacement: (q, load force), K q = r
+    with K the undamaged stiffness, r zero on the free DOFs; the force is the stiffness F/u."""
+    b = problem.boundary
+    K = problem.kin.stiffness(problem.elastic_diag)
     q = np.zeros(b.n_dofs)
     q[b.prescribed] = b.prescribed_values(1.0)
     rhs = -(K @ q)[b.free]
     q[b.free] = spla.splu(problem.system.matrix(K, 0.0).tocsc(), permc_spec="COLAMD").solve(rhs)
-    eps = kin.strain(q)
+    return q, b.load_force((K @ q)[b.prescribed])
+
+
+def elastic_limit_displacement(problem, ft: float) -> float:
+    """u_el: the load-point displacement at which the linear static solution first reaches
+    E0 sqrt(eps_N^2 + alpha eps_T^2) = f_t on some facet that can damage (on any facet if none
+    can; a step-size estimate only)."""
+    q, _ = unit_elastic_solution(problem)
+    eps = problem.kin.strain(q)
     E0, alpha = problem.law.E0(), problem.law.alpha()
     eq = E0 * np.sqrt(eps[:, 0] ** 2 + alpha * (eps[:, 1] ** 2 + eps[:, 2] ** 2))
     damaging = problem.law.strength() > 0
