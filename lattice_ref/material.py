@@ -182,7 +182,7 @@ def _require_positive(name, value):
         raise ValueError(f"{name} must be a finite number > 0, got {value:g}")
 
 
-def _meso_elastic(E, nu):
+def meso_elastic(E, nu):
     """E_0 = E/(1 - 2 nu), alpha = (1 - 4 nu)/(1 + nu) (damage-law.md 1.4)."""
     _require_positive("E", E)
     if not -1.0 < nu < 0.25:       # also refuses nan
@@ -295,7 +295,7 @@ class DamageLaw(_FacetLaw):
 
         ``overrides`` are further constructor arguments (fs, Gs, fc, Kc, mu, beta, nc, shear_softening).
         """
-        E0, alpha = _meso_elastic(E, nu)
+        E0, alpha = meso_elastic(E, nu)
         return cls(E0=E0, alpha=alpha, rho=rho, ft=ft, Gt=Gt, **overrides)
 
     @classmethod
@@ -429,7 +429,7 @@ class ElasticLaw(_FacetLaw):
     @classmethod
     def from_macro(cls, E, nu, rho):
         """Law from Young's modulus and Poisson's ratio (damage-law.md 1.4)."""
-        E0, alpha = _meso_elastic(E, nu)
+        E0, alpha = meso_elastic(E, nu)
         return cls(E0=E0, alpha=alpha, rho=rho)
 
     @classmethod

@@ -3,13 +3,16 @@ verification/study.py: counts per group, one id per run, commands the engines' o
 accept, tags consistent with the commands, dependencies, switches in the YAML. No simulation."""
 import copy
 import importlib.util
+import math
 import os
 
 import pytest
 
 from lattice_ref import params as lr_params
 from lattice_ref import runconfig as rc
+from lattice_ref.material import meso_elastic
 from lattice_ref.specimens import SPECIMENS, make_specimen
+from verification import cost
 from verification import study as st
 from verification.tables import STUDY_TAGS
 
@@ -206,7 +209,7 @@ def test_dependencies_between_runs(full):
     assert all(r.fit_from == "winkler" and "ft=" not in " ".join(r.args) for r in fitted)
     cal = full.calibrations["winkler"]
     assert cal.settings["work_displacement"] == 0.45e-3 and cal.tags["l_min_m"] == 0.015
-    assert cal.E0 == pytest.approx(st.meso_modulus(25.85e9, 0.18))
+    assert cal.E0 == pytest.approx(meso_elastic(25.85e9, 0.18)[0])
 
 
 def test_runs_table_has_the_study_tags(full):
@@ -249,6 +252,33 @@ def test_estimate_table(full):
     assert parametric["reused"] == 18 and parametric["runs"] == 72
     costly = st.costliest_runs(full, 3)
     assert costly["core_h"].is_monotonic_decreasing
+
+
+def test_cost_model_interpolates_its_measured_points():
+    """The per-step cost and dt tables are met exactly at their points and log-log linearly
+    between them (a power law through two points gives the geometric mean at the geometric mean)."""
+    for table in (cost.YADE_STEP_S, cost.YADE_DT_S):
+        for x, y in table.items():
+            assert cost._loglog(table, x) == pytest.approx(y, rel=1e-12)
+        (x0, y0), (x1, y1) = sorted(table.items())[:2]
+        assert cost._loglog(table, math.sqrt(x0 * x1)) == pytest.approx(math.sqrt(y0 * y1), rel=1e-12)
+
+
+def test_cost_model_scales_with_the_simulated_time_and_the_dt():
+    base = ["--specimen", "lspecimen", "--rate", "2.4", "--lmin", "0.015", "--u-end", "0.002"]
+    longer = base[:-1] + ["0.004"]
+    fixed = cost.YADE_START_S + cost.MESH_S_PER_PARTICLE * cost.PARTICLES_PER_L3 * \
+        cost.PAPER_VOLUME_M3 / 0.015 ** 3
+    stepping = cost.engine_cost_s("yade", base) - fixed
+    assert stepping > 0
+    assert cost.engine_cost_s("yade", longer) - fixed == pytest.approx(2 * stepping, rel=1e-12)
+    # lattice_ref on YADE's dt (dt_from) at half YADE's safety factor: twice YADE's steps, and in
+    # proportion to lattice_ref's own dt over YADE's
+    own = cost.run_cost_s("lattice_ref", base)
+    on_yade_dt = cost.run_cost_s("lattice_ref", base, base + ["--dt-safety", "0.8"])
+    on_half = cost.run_cost_s("lattice_ref", base, base + ["--dt-safety", "0.4"])
+    assert on_half == pytest.approx(2 * on_yade_dt, rel=1e-12)
+    assert on_yade_dt != pytest.approx(own)
 
 
 def test_yaml_numbers_are_floats(tmp_path):

@@ -1,0 +1,145 @@
+"""The study's cost model: the estimated core seconds and results bytes of one run, from its
+engine and command line (verification.study fills Run.cost_s with it; ``python3 -m
+verification.study --estimate`` sums it per group).
+
+Cost model (core seconds per run), from timings on the project's 2-core machine, one core per
+run (2026-12-15, this branch; +-30 %, more where the other core is busy). Particles: N = 0.72
+V / l_min^3 (2047 at 15 mm on the paper's L, 14868 at 7.5 mm, 3923 on the 100 mm panel).
+YADE: seconds per explicit step against N (measured: 333 particles 1.86 ms, 2047 7.9 ms, the
+panel's 3923 10.3 ms, 14868 85 ms), log-log interpolated; the step dt against l_min (1.2, 2.29,
+4.66 us at 7.5, 15, 30 mm), times sqrt(rho E0_paper / (rho_paper E0)); plus a start (Python,
+YADE, the numba JIT, figures: 10 s) and the mesh (1.5 ms per particle). Quasi-static YADE runs
+at 0.01 m/s (mass scaling). lattice_ref: dynamic dt = 0.5 l_min / c_p (its rule min(0.5 l_min /
+c_p, t_el / 10); t_el / 10 is larger at these rates) at 1e-4 s per particle and step (0.2 s at
+15 mm, measured 0.196 s; 0.034 s at 30 mm); static about 650 s at 15 mm to 2 mm, in proportion
+to N and to u_end / (2 mm x scale), at least half of it (measured: 111 s at 30 mm to 2 mm, 90 s
+on the panel at 30 mm to 0.6 mm; the panel at 15 mm is much slower, about 45 min to 0.6 mm, so
+Winkler's calibration runs YADE, 4.2 min per evaluation). Runs with the post-peak stop usually
+end before u_end: the estimate is an upper bound for them.
+"""
+from __future__ import annotations
+
+import math
+
+from lattice_ref.material import meso_elastic
+from lattice_ref.params import MATERIAL_DEFAULTS
+from lattice_ref.runconfig import QUASI_STATIC_RATE
+
+
+def _meso_modulus(E: float, nu: float) -> float:
+    return float(meso_elastic(E, nu)[0])
+
+
+PAPER_VOLUME_M3 = 0.5 * 0.5 * 0.05 - 0.25 * 0.25 * 0.05
+PARTICLES_PER_L3 = 0.72
+YADE_STEP_S = {333: 1.86e-3, 2047: 7.9e-3, 3923: 10.3e-3, 14868: 85e-3}   # N -> s per step
+YADE_DT_S = {0.0075: 1.2e-6, 0.015: 2.29e-6, 0.03: 4.66e-6}             # l_min -> s, paper's material
+YADE_START_S = 10.0
+MESH_S_PER_PARTICLE = 1.5e-3
+LATTICE_STEP_S_PER_PARTICLE = 1.0e-4
+LATTICE_STATIC_S = 650.0                 # the paper's L at 15 mm (2047 particles) to 2 mm
+LATTICE_STATIC_MIN_FRACTION = 0.5
+LATTICE_START_S = 5.0
+# A results folder holds about 2.8 kB per particle (mesh, damage snapshots, response, figures,
+# crack.vtp; measured with the study's end rules: medians 2.74-3.01 kB per particle by rate over
+# 130 YADE runs at 15 mm, 2026-12-15; 39 MB at 7.5 mm, 1.4 MB on the small L)
+RESULT_BYTES_PER_PARTICLE = 2.8e3
+PAPER_CP = math.sqrt(_meso_modulus(MATERIAL_DEFAULTS["E"], MATERIAL_DEFAULTS["nu"])
+                     / MATERIAL_DEFAULTS["rho"])
+
+
+def _loglog(table: dict, x: float) -> float:
+    """Piecewise linear in log-log through the table's points, extrapolated by the end pieces."""
+    xs = sorted(table)
+    lx = [math.log(v) for v in xs]
+    ly = [math.log(table[v]) for v in xs]
+    t = math.log(x)
+    i = max(0, min(len(xs) - 2, sum(1 for v in lx[1:-1] if t > v)))
+    slope = (ly[i + 1] - ly[i]) / (lx[i + 1] - lx[i])
+    return math.exp(ly[i] + slope * (t - lx[i]))
+
+
+def _values(args: list) -> dict:
+    """--rate, --lmin, --u-end, --t-end, --ramp-t0, --set and flags of a command line."""
+    out = {"set": {}}
+    i = 0
+    while i < len(args):
+        a = args[i]
+        if a == "--set":
+            name, _, value = args[i + 1].partition("=")
+            out["set"][name] = value
+            i += 2
+        elif a.startswith("--") and i + 1 < len(args) and not args[i + 1].startswith("--"):
+            out[a[2:]] = args[i + 1]
+            i += 2
+        else:
+            out[a[2:]] = True
+            i += 1
+    return out
+
+
+def _case_numbers(args: list, specimen_volume: float) -> dict:
+    v = _values(args)
+    sets = v["set"]
+    E = float(sets.get("E", MATERIAL_DEFAULTS["E"]))
+    nu = float(sets.get("nu", MATERIAL_DEFAULTS["nu"]))
+    rho = float(sets.get("rho", MATERIAL_DEFAULTS["rho"]))
+    l_min = float(v.get("lmin", 0.015))
+    rate = float(v.get("rate", 2.4))
+    u_end = float(v.get("u-end", 2e-3))
+    ramp = float(v.get("ramp-t0", 0.0))
+    c_p = math.sqrt(_meso_modulus(E, nu) / rho)
+    return {"l_min": l_min, "rate": rate, "u_end": u_end, "ramp": ramp, "c_p": c_p,
+            "static": rate < QUASI_STATIC_RATE or v.get("static") is True,
+            "particles": PARTICLES_PER_L3 * specimen_volume / l_min ** 3,
+            "scale": float(sets.get("scale", 1.0)),
+            "volume_ratio": specimen_volume / PAPER_VOLUME_M3, "t_end": v.get("t-end")}
+
+
+def _specimen_volume(args: list) -> float:
+    from lattice_ref.specimens import make_specimen
+    v = _values(args)
+    spec = make_specimen(v.get("specimen", "lspecimen"))
+    fields = set(spec.parameters()) - {"name"}
+    params = {k: float(x) for k, x in v["set"].items() if k in fields}
+    return make_specimen(v.get("specimen", "lspecimen"), **params).volume
+
+
+def engine_cost_s(engine: str, args: list) -> float:
+    """Estimated core seconds of one engine run with command-line ``args`` (to u_end)."""
+    n = _case_numbers(args, _specimen_volume(args))
+    start = n["particles"] * MESH_S_PER_PARTICLE
+    if engine == "yade":
+        v_run = QUASI_STATIC_RATE if n["rate"] < QUASI_STATIC_RATE else n["rate"]
+        t_run = n["u_end"] / v_run + 0.5 * n["ramp"]
+        dt = _loglog(YADE_DT_S, n["l_min"]) * PAPER_CP / n["c_p"]
+        step = _loglog(YADE_STEP_S, n["particles"])
+        return YADE_START_S + start + t_run / dt * step
+    if n["static"]:
+        travel = max(LATTICE_STATIC_MIN_FRACTION, n["u_end"] / (2e-3 * n["scale"]))
+        return LATTICE_START_S + start + LATTICE_STATIC_S * n["particles"] / 2047 * travel
+    t_run = n["u_end"] / n["rate"] + 0.5 * n["ramp"]
+    dt = 0.5 * n["l_min"] / n["c_p"]
+    return LATTICE_START_S + start + t_run / dt * LATTICE_STEP_S_PER_PARTICLE * n["particles"]
+
+
+def result_bytes(args: list) -> float:
+    """Estimated size of a run's results folder."""
+    return RESULT_BYTES_PER_PARTICLE * _case_numbers(args, _specimen_volume(args))["particles"]
+
+
+def run_cost_s(engine: str, args: list, dt_source_args: list | None = None) -> float:
+    """engine_cost_s; a run that takes its dt from another engine's run (``dt_source_args``: that
+    run's command line, YADE's) costs in proportion to its own default dt over YADE's."""
+    if dt_source_args is None:
+        return engine_cost_s(engine, args)
+    n = _case_numbers(args, _specimen_volume(args))
+    yade_dt = _loglog(YADE_DT_S, n["l_min"]) * PAPER_CP / n["c_p"] * \
+        float(_values(dt_source_args).get("dt-safety", 0.8)) / 0.8
+    own_dt = 0.5 * n["l_min"] / n["c_p"]
+    return engine_cost_s(engine, args) * own_dt / yade_dt
+
+
+def calibration_cost_s(engine: str, args: list, maxiter: int) -> float:
+    """maxiter evaluations (an upper bound: the search usually converges in fewer)."""
+    return maxiter * engine_cost_s(engine, args)
