@@ -12,7 +12,7 @@ import textwrap
 
 import pytest
 
-from verification import outputs, runner
+from verification import outputs, run_tables, runner
 from verification import study as st
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
@@ -115,6 +115,32 @@ def test_finished_runs_are_reused_and_a_changed_parameter_reruns_only_its_runs(t
     assert _job_count(out) == 2
     assert re.search(r"^run_yade_l15_v0_1_ft1_5_s1\s+1", out, re.M)
     assert re.search(r"^run_yade_l15_v2_4_ft1_5_s1\s+1", out, re.M)
+
+
+def test_progress_counts_the_done_runs_their_job_times_and_what_is_left(tmp_path):
+    study = tmp_path / "study.yaml"
+    study.write_text(FAKE_STUDY.format(root=tmp_path, engine=tmp_path / "engine.py", factor=1.5))
+    plan = st.load_plan(str(study))
+    first, second = list(plan.runs.values())[:2]
+    for run, info in ((first, {"complete": True}), (second, {"complete": False, "wall_s": 3.0})):
+        os.makedirs(run.folder)
+        json.dump(info, open(os.path.join(run.folder, "run.json"), "w"))
+    os.makedirs(os.path.dirname(first.benchmark))
+    with open(first.benchmark, "w") as f:           # Snakemake's benchmark file of the job
+        f.write("s\th:m:s\tmax_rss\n12.5\t0:00:12\t100\n")
+    total = run_tables.summary_table(plan).iloc[-1]
+    assert (total["planned"], total["done"], total["incomplete"], total["missing"]) == (5, 2, 1, 3)
+    assert total["job_wall_s"] == pytest.approx(12.5 + 3.0)        # run.json wall_s: no benchmark
+    assert total["done_estimated_core_s"] == pytest.approx(first.cost_s + second.cost_s)
+    assert total["missing_estimated_core_s"] == pytest.approx(
+        sum(r.cost_s for r in plan.runs.values()) - first.cost_s - second.cost_s)
+    proc = subprocess.run([sys.executable, "-m", "verification.study", "--study", str(study),
+                           "--progress", "--cores", "2"], cwd=ROOT, capture_output=True, text=True,
+                          timeout=60)
+    assert proc.returncode == 0, proc.stderr
+    assert "2 of 5 jobs done (1 incomplete)" in proc.stdout
+    left = total["missing_estimated_core_s"] / 3600
+    assert f"estimated at {left:.2f} core hours, {left / 2:.2f} h on 2 cores" in proc.stdout
 
 
 def _fake_run(tmp_path, complete, name="res"):

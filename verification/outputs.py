@@ -171,7 +171,7 @@ def measures(plan: st.Plan) -> pd.DataFrame:
 def table(name: str, ctx: Context) -> pd.DataFrame:
     m = ctx.measures
     if name == "summary":
-        return rt.summary_table(ctx)
+        return rt.summary_table(ctx.plan)
     if name == "peaks":
         return tb.peak_table(m, ctx.experiments())
     if name == "engine_ratio":

@@ -14,6 +14,7 @@ import pandas as pd
 
 from lattice_ref.runconfig import QUASI_STATIC_RATE
 
+from . import study as st
 from . import tables as tb
 
 if TYPE_CHECKING:
@@ -42,16 +43,16 @@ def _folder_bytes(folder: str) -> int:
     return total
 
 
-def summary_table(ctx: Context) -> pd.DataFrame:
+def summary_table(plan: st.Plan) -> pd.DataFrame:
     """Per group: runs planned, done (a results folder), incomplete ("complete": false),
-    missing; the estimated core seconds, the jobs' wall time (Snakemake's benchmark of each job,
-    one core each; run.json wall_s where there is none) and the results' size; each run counted
-    in every group that lists it, and once in the total."""
-    plan = ctx.plan
-    est = {r.id: r.cost_s for r in plan.runs.values()}
+    missing; the estimated core seconds (of all, of the done and of the missing runs), the jobs'
+    wall time (Snakemake's benchmark of each job, one core each; run.json wall_s where there is
+    none) and the results' size; each run counted in every group that lists it, and once in the
+    total. The done runs' estimate against their wall time is the cost model's error; the
+    missing runs' estimate is what is left of the study."""
     rows = []
 
-    def row(name, runs, cal=None):
+    def row(name, runs):
         done = [r for r in runs if os.path.exists(os.path.join(r.folder, "run.json"))]
         infos = {r.id: _run_json(r.folder) for r in done}
         incomplete = [r for r in done if infos[r.id].get("complete") is False]
@@ -59,9 +60,12 @@ def summary_table(ctx: Context) -> pd.DataFrame:
         for r in done:
             s = _benchmark_s(r.benchmark)
             measured.append(s if np.isfinite(s) else float(infos[r.id].get("wall_s") or math.nan))
+        done_estimate = sum(r.cost_s for r in done)
         return {"group": name, "planned": len(runs), "done": len(done),
                 "incomplete": len(incomplete), "missing": len(runs) - len(done),
-                "estimated_core_s": sum(est.get(r.id, math.nan) for r in runs),
+                "estimated_core_s": sum(r.cost_s for r in runs),
+                "done_estimated_core_s": done_estimate,
+                "missing_estimated_core_s": sum(r.cost_s for r in runs) - done_estimate,
                 "job_wall_s": float(np.nansum(measured)) if measured else 0.0,
                 "results_MB": sum(_folder_bytes(r.folder) for r in done) / 1e6,
                 "incomplete_ids": " ".join(r.id for r in incomplete)}
@@ -72,12 +76,15 @@ def summary_table(ctx: Context) -> pd.DataFrame:
         done = os.path.exists(os.path.join(cal.folder, "calibration.json"))
         rows.append({"group": cal.id, "planned": 1, "done": int(done), "incomplete": 0,
                      "missing": int(not done), "estimated_core_s": cal.cost_s,
+                     "done_estimated_core_s": cal.cost_s if done else 0.0,
+                     "missing_estimated_core_s": 0.0 if done else cal.cost_s,
                      "job_wall_s": _benchmark_s(cal.benchmark) if done else 0.0,
                      "results_MB": _folder_bytes(cal.folder) / 1e6 if done else 0.0,
                      "incomplete_ids": ""})
     total = row("all runs (each once)", list(plan.runs.values()))
     cal_rows = [r for r in rows if r["group"].startswith("calibration/")]
-    for key in ("planned", "done", "missing", "estimated_core_s", "job_wall_s", "results_MB"):
+    for key in ("planned", "done", "missing", "estimated_core_s", "done_estimated_core_s",
+                "missing_estimated_core_s", "job_wall_s", "results_MB"):
         total[key] += sum(r[key] for r in cal_rows if np.isfinite(r[key]))
     rows.append(total)
     return pd.DataFrame(rows)

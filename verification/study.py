@@ -3,7 +3,7 @@ run specs, pure functions (nothing is run). verification/Snakefile plans one rul
 them; the analysis layer reads the runs table (``runs_table``: the study tags of
 verification.tables.STUDY_TAGS, one row per run and group).
 
-    python3 -m verification.study [--study FILE] [--list] [--estimate] [--count]
+    python3 -m verification.study [--study FILE] [--list] [--estimate] [--count] [--progress]
     python3 -m verification.study --check-experiments FILE     (exit 2 naming the bad column)
 
 A study file (study.yaml documents the keys) has ``paths`` (runs, report), ``engines`` (command,
@@ -507,6 +507,26 @@ def _print_estimate(plan: Plan) -> None:
     print(costliest_runs(plan).to_string(index=False, float_format=lambda x: f"{x:.3f}"))
 
 
+def _print_progress(plan: Plan, cores: int) -> None:
+    """What is done of the study (verification.run_tables.summary_table) and what is left."""
+    from .run_tables import summary_table
+    table = summary_table(plan)
+    hours = {"estimated_core_s": "estimated_core_h", "done_estimated_core_s": "done_estimated_core_h",
+             "missing_estimated_core_s": "missing_estimated_core_h", "job_wall_s": "job_core_h"}
+    for seconds, name in hours.items():
+        table[name] = table.pop(seconds) / 3600
+    total = table.iloc[-1]
+    print(f"{plan.study['file']}: {int(total['done'])} of {int(total['planned'])} jobs done "
+          f"({int(total['incomplete'])} incomplete), {total['results_MB']:.0f} MB")
+    print(table.drop(columns=["incomplete_ids"]).to_string(index=False,
+                                                            float_format=lambda x: f"{x:.2f}"))
+    ratio = total["job_core_h"] / total["done_estimated_core_h"] if total["done"] else math.nan
+    print(f"\nthe done jobs ran {total['job_core_h']:.2f} core hours against "
+          f"{total['done_estimated_core_h']:.2f} estimated (x{ratio:.2f}); the missing ones are "
+          f"estimated at {total['missing_estimated_core_h']:.2f} core hours, "
+          f"{total['missing_estimated_core_h'] / cores:.2f} h on {cores} cores")
+
+
 def main(argv=None) -> int:
     from lattice_ref import runconfig as rc
     p = rc.ArgumentParser(prog="python3 -m verification.study", description=__doc__.split("\n\n")[0])
@@ -514,10 +534,16 @@ def main(argv=None) -> int:
     p.add_argument("--list", action="store_true", help="print every run: id, groups, command")
     p.add_argument("--estimate", action="store_true", help="print the cost estimate per group")
     p.add_argument("--count", action="store_true", help="print the number of simulation jobs")
+    p.add_argument("--progress", action="store_true",
+                   help="print what is done (results folders, Snakemake's job times) and what is left")
+    p.add_argument("--cores", type=int, default=os.cpu_count() or 1,
+                   help="cores for the time left in --progress (default: this machine's)")
     p.add_argument("--check-experiments", dest="experiments", metavar="FILE",
                    help="check a user's experiments CSV (exit 2 naming the bad column)")
     try:
         args = p.parse_args(argv)
+        if args.cores < 1:
+            raise rc.BadInput(f"--cores must be a whole number >= 1, got {args.cores}")
     except rc.BadInput as err:
         return rc.fail(p.prog, err)
     if args.experiments is not None:
@@ -542,7 +568,9 @@ def main(argv=None) -> int:
             print(f"{cal.id}\n    {shlex.join(cal.command)} [--set ft, Gt searched]")
     if args.count:
         print(plan.jobs)
-    if args.estimate or not (args.list or args.count):
+    if args.progress:
+        _print_progress(plan, args.cores)
+    if args.estimate or not (args.list or args.count or args.progress):
         _print_estimate(plan)
     return 0
 

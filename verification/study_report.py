@@ -76,7 +76,8 @@ def report(ctx: Context, outs: dict, path: str) -> None:
               f"{int((kinds == 'not planned').sum())} not planned for that engine).", ""]
     lines += [_md(s.assign(estimated_core_h=s["estimated_core_s"] / 3600,
                            job_wall_h=s["job_wall_s"] / 3600),
-                  drop=("estimated_core_s", "job_wall_s", "incomplete_ids"))]
+                  drop=("estimated_core_s", "done_estimated_core_s", "missing_estimated_core_s",
+                        "job_wall_s", "incomplete_ids"))]
     incomplete = " ".join(str(x) for x in s["incomplete_ids"].fillna("") if str(x))
     if incomplete:
         lines += ["", f"Incomplete runs (their results are used, marked here): "
