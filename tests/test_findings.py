@@ -255,3 +255,18 @@ def test_remedy_findings_read_their_own_reference():
     assert "ft +0.8 ± 0.1 % (n 3) (without a remedy +10.0 %)" in by.loc[_name("platen: ft"), "evidence"]
     assert "2.4 m/s: 2.0% (n 3; without a remedy 30.0%)" in by.loc[_name("platen: no cracking"), "evidence"]
     assert "+0.50 %" in by.loc[_name("elastic zone: quasi-static"), "evidence"]
+
+
+def test_regain_evidence_says_where_the_cracking_starts():
+    """The crack origins (measures.crack_origin) are evidence beside the reading, not part of it:
+    the status is the same with and without them."""
+    table = study()
+    fast = table["rate_m_s"] >= fd.REGAIN_RATE_M_S
+    table = table.assign(crack_origin_corner_m=np.where(fast, 0.2, 0.005),
+                         crack_origin_strip_m=np.where(fast, 0.01, 0.2))
+    status, result = _status(table)
+    name = _name("rates >= 0.74")
+    evidence = result.set_index("finding").loc[name, "evidence"]
+    assert "starts at the corner, not under the load: 0.00025 m/s 3 of 3" in evidence
+    assert "0.74 m/s 0 of 3" in evidence and "2.4 m/s 0 of 3" in evidence
+    assert status[name] == _status(study())[0][name]

@@ -174,6 +174,25 @@ def test_loading_area_share():
         pytest.approx(10 / 20)
 
 
+def test_crack_origin_is_the_most_damaged_facet_of_the_first_cracked_snapshot():
+    centroids = np.array([[0.26, 0.25], [0.47, 0.27], [0.10, 0.25], [0.47, 0.26]])
+    # snapshot 0: nothing cracked; 1: the facet under the load (0.02 m above the strip) leads,
+    # the corner facet (0.01 m from it) has begun; 2: the corner facet leads (later: ignored)
+    damage = np.array([[0.0, 0.3, 0.0, 0.4],
+                       [0.55, 0.9, 0.0, 0.45],
+                       [1.0, 0.9, 0.7, 0.5]])
+    origin = ms.crack_origin(centroids, damage, SPECIMEN)
+    assert origin["strip_m"] == pytest.approx(0.02)
+    assert origin["corner_m"] == pytest.approx(np.hypot(0.22, 0.02))
+    corner_first = damage.copy()
+    corner_first[1, 1] = 0.5                    # not above the threshold: the corner facet leads
+    origin = ms.crack_origin(centroids, corner_first, SPECIMEN)
+    assert origin["corner_m"] == pytest.approx(0.01)
+    assert origin["strip_m"] == pytest.approx(np.hypot(0.20, 0.0))
+    assert np.isnan(ms.crack_origin(centroids, 0.5 * damage, SPECIMEN)["corner_m"])   # no crack
+    assert ms.distance_to_load_strip(centroids, SPECIMEN) == pytest.approx([0.2, 0.02, 0.36, 0.01])
+
+
 def test_damaged_facet_history():
     damage = np.array([[0.0, 0.2, 0.6], [0.4, 0.7, 0.9], [0.51, 0.8, 1.0]])
     h = ms.damaged_facet_history([1e-4, 2e-4, 3e-4], damage)
@@ -202,6 +221,9 @@ def test_run_measures_and_table(tmp_path):
     assert row["crack_direction_deg"] == ms.crack_direction_near_corner(c, mesh.facet_area, damage, SPECIMEN)
     assert row["crack_branches"] == ms.crack_branches(c, mesh.facet_area, damage, SPECIMEN, 0.05)
     assert row["loading_area_share"] == pytest.approx(ms.loading_area_share(c, dissipated, SPECIMEN))
+    first_crack = ms.crack_origin(c, np.linspace(0, 1, 4)[:, None] * damage[None, :], SPECIMEN)
+    assert row["crack_origin_corner_m"] == first_crack["corner_m"]
+    assert row["crack_origin_strip_m"] == first_crack["strip_m"]
     zoned = ms.run_measures(write_run(str(tmp_path / "zone"), {**info, "elastic_zone_m": 0.1}, u, f,
                                       mesh, damage, dissipated))
     assert zoned["loading_area_share"] == pytest.approx(

@@ -169,3 +169,24 @@ def test_winkler_stiffness_is_held_to_linear_elasticity(plan, report):
     stiffness = winkler[winkler["measure"] == "initial_stiffness_N_m"]
     assert len(stiffness) and (stiffness["continuum"] == g4(expected)).all()
     assert (winkler.loc[winkler["measure"] != "initial_stiffness_N_m", "continuum"] == "n/a").all()
+
+
+def test_winkler_crack_origin_is_recomputed_from_the_damage_snapshots(plan, report):
+    """Where the predictions' cracking starts (measures.crack_origin), recomputed here from each
+    run's damage snapshots and mesh: the most damaged facet of the first snapshot with a crack."""
+    from lattice_ref.mesh import Mesh
+    corner = []
+    for rid in plan.groups["winkler"]:
+        folder = _path(plan, plan.runs[rid].folder)
+        run = json.load(open(os.path.join(folder, "run.json")))
+        snapshots = np.load(os.path.join(folder, "facets.npz"))["snapshot_damage"]
+        k = int(np.argmax((snapshots > 0.5).any(axis=1)))
+        first = int(np.argmax(snapshots[k]))
+        s = run["specimen"]
+        xy = Mesh.read(folder).facet_centroid[first, :2]
+        corner.append(np.hypot(xy[0] - s["scale"] * (s["width"] - s["cutout_width"]),
+                               xy[1] - s["scale"] * (s["depth"] - s["cutout_depth"])))
+    winkler = md_table(report, "### " + outs.OUTPUTS["winkler"].title)
+    row = winkler[(winkler["measure"] == "crack_origin_corner_m")
+                  & winkler["case"].str.startswith("prediction")]
+    assert row["model_mean"].iloc[0] == g4(np.mean(corner))

@@ -151,6 +151,18 @@ def test_t0_and_particle_size_tables(study):
     assert remedy.loc["platen", "change_of_means_pct"] == pytest.approx(100 * (0.7 * 30e3 / lat - 1))
 
 
+def test_comparison_tables_count_where_the_cracking_starts(study):
+    """Origins (measures.crack_origin) set per run: the platen's runs crack first under the load,
+    the reference runs at the corner."""
+    platen = study["variant"] == "platen"
+    table = study.assign(crack_origin_corner_m=np.where(platen, 0.22, 0.005),
+                         crack_origin_strip_m=np.where(platen, 0.005, 0.21))
+    remedy = tables.remedy_table(table).set_index("variant")
+    assert remedy.loc["platen", "origin_at_corner_n"] == 0
+    assert remedy.loc["platen", "origin_n"] == remedy.loc["platen", "peak_N_n"] > 0
+    assert remedy.loc["reference", "origin_at_corner_n"] == remedy.loc["reference", "origin_n"] > 0
+
+
 def test_remedy_elastic_table(study):
     elastic = tables.remedy_elastic_table(study)
     assert sorted(elastic["remedy"]) == ["none", "platen"] and (elastic["engine"] == "yade").all()
@@ -180,6 +192,21 @@ def test_crack_table(study):
     assert qs["crack_branches_max"] == 1 and fast["crack_branches_min"] == 2
     assert fast["loading_area_share_mean"] == pytest.approx(0.3)
     assert qs["loading_area_share_mean"] == pytest.approx(0.0)
+
+
+def test_crack_table_counts_where_the_cracking_starts(study):
+    """The origin (measures.crack_origin) set per run: at the corner for seed 1, under the load
+    for the others, none at all for one run (no crack: NaN)."""
+    seeds = study["seed"]
+    table = study.assign(crack_origin_corner_m=np.where(seeds == 1, 0.01, 0.2),
+                         crack_origin_strip_m=np.where(seeds == 1, 0.2, 0.01))
+    none = table.index[(table["engine"] == "yade") & (table["rate_m_s"] == 2.4) & (seeds == 2)]
+    table.loc[none, ["crack_origin_corner_m", "crack_origin_strip_m"]] = np.nan
+    cracks = tables.crack_table(table)
+    fast = _row(cracks, engine="yade", rate_m_s=2.4)
+    n_yade = len(SEEDS["yade"])
+    assert fast["origin_at_corner_n"] == 1 and fast["crack_origin_corner_m_n"] == n_yade - 1
+    assert fast["crack_origin_corner_m_mean"] == pytest.approx((0.01 + 0.2 * (n_yade - 2)) / (n_yade - 1))
 
 
 def test_winkler_table(study):

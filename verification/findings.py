@@ -238,7 +238,11 @@ def check_regain_with_loading_area_cracking(study, engine):
                          for r, v in shares.items() if np.isnan(v)])
     share_text = ", ".join(f"{r:g} m/s {v:.0%}" for r, v in shares.items())
     ok = status == PASS and all(v >= LOADING_AREA_CRACKING_SHARE for v in shares.values())
-    return _verdict(ok, [evidence, f"loading-area share of the dissipated energy: {share_text}"])
+    origins = ", ".join(f"{r.rate_m_s:g} m/s {r.origin_at_corner_n} of {r.crack_origin_corner_m_n}"
+                        for r in c.itertuples() if r.crack_origin_corner_m_n > 0)
+    return _verdict(ok, [evidence, f"loading-area share of the dissipated energy: {share_text}",
+                         f"(not part of the reading) runs whose cracking starts at the corner, "
+                         f"not under the load: {origins or 'none with a crack'}"])
 
 
 def _elastic_vs_inelastic(study, engine, rate):

@@ -245,6 +245,33 @@ def crack_branches(centroid, area, damage, specimen: dict, l_min: float,
     return max(counts, default=0)
 
 
+def distance_to_load_strip(centroid, specimen: dict) -> np.ndarray:
+    """Distance of each point from the load strip segment (load_strip_xy), in the x-y plane [m]."""
+    xy = np.asarray(centroid, float)[:, :2]
+    x0, x1, y = load_strip_xy(specimen)
+    dx = np.maximum(np.maximum(x0 - xy[:, 0], xy[:, 0] - x1), 0.0)
+    return np.hypot(dx, xy[:, 1] - y)
+
+
+def crack_origin(centroid, snapshot_damage, specimen: dict,
+                 threshold: float = DAMAGE_THRESHOLD) -> dict:
+    """Where the cracking starts: in the first damage snapshot in which some facet's damage
+    exceeds ``threshold``, the facet of the largest damage (the most advanced of the first
+    cracks); its distances from the re-entrant corner and from the load strip in the x-y plane
+    [m] (``corner_m``, ``strip_m``). The resolution is one snapshot interval (the study's runs
+    keep 20, one per 0.1 mm of travel at the dynamic rates, when 40 facets at 0.1 m/s and 190 at
+    2.4 m/s have already cracked on the 15 mm L), so it tells the region where the cracking
+    starts, the corner or the loading area (0.2 m apart), not one facet. NaN without a crack."""
+    damage = np.atleast_2d(np.asarray(snapshot_damage, float))
+    cracked = (damage > threshold).any(axis=1)
+    if not cracked.any():
+        return {"corner_m": np.nan, "strip_m": np.nan}
+    first = int(np.argmax(damage[int(np.argmax(cracked))]))
+    xy = np.asarray(centroid, float)[first:first + 1, :2]
+    return {"corner_m": float(np.hypot(*(xy[0] - corner_xy(specimen)))),
+            "strip_m": float(distance_to_load_strip(xy, specimen)[0])}
+
+
 def loading_area_share(centroid, dissipated, specimen: dict,
                        radius_m: float = LOADING_AREA_RADIUS_M, elastic_zone_m: float = 0.0) -> float:
     """Share of the total dissipated energy dissipated by facets whose centroid is within
@@ -254,11 +281,8 @@ def loading_area_share(centroid, dissipated, specimen: dict,
     enters the concrete that can crack at the zone's edge, so the loading area reaches radius_m
     beyond it: a zone of the measure's own radius would otherwise pass by construction (the 15 mm
     L with a 50 mm zone: 0 % within 50 mm, 22-48 % within 100 mm)."""
-    xy = np.asarray(centroid, float)[:, :2]
     dissipated = np.asarray(dissipated, float)
-    x0, x1, y = load_strip_xy(specimen)
-    dx = np.maximum(np.maximum(x0 - xy[:, 0], xy[:, 0] - x1), 0.0)
-    near = np.hypot(dx, xy[:, 1] - y) <= radius_m * specimen["scale"] + elastic_zone_m
+    near = distance_to_load_strip(centroid, specimen) <= radius_m * specimen["scale"] + elastic_zone_m
     total = dissipated.sum()
     return float(dissipated[near].sum() / total) if total > 0 else np.nan
 
@@ -288,7 +312,8 @@ def run_measures(folder: str, work_displacement_m: float = WORK_DISPLACEMENT_M) 
            "dissipated_final_J": float(response["dissipated_J"].iloc[-1]) if len(response) else np.nan,
            "final_displacement_m": float(response["displacement_m"].max()) if len(response) else np.nan,
            "n_damaged_final": int((facets["damage"] > DAMAGE_THRESHOLD).sum()),
-           "crack_direction_deg": np.nan, "crack_branches": np.nan, "loading_area_share": np.nan}
+           "crack_direction_deg": np.nan, "crack_branches": np.nan, "loading_area_share": np.nan,
+           "crack_origin_corner_m": np.nan, "crack_origin_strip_m": np.nan}
     specimen = run.get("specimen", {})
     if isinstance(specimen, dict) and specimen.get("name") in L_SPECIMENS \
             and os.path.exists(os.path.join(folder, "mesh.npz")):
@@ -298,6 +323,8 @@ def run_measures(folder: str, work_displacement_m: float = WORK_DISPLACEMENT_M) 
                                                                  damage, specimen)
         row["crack_branches"] = crack_branches(mesh.facet_centroid, mesh.facet_area, damage,
                                                specimen, run["l_min_m"])
+        origin = crack_origin(mesh.facet_centroid, facets["snapshot_damage"], specimen)
+        row["crack_origin_corner_m"], row["crack_origin_strip_m"] = origin["corner_m"], origin["strip_m"]
         if "dissipated_J" in facets:
             row["loading_area_share"] = loading_area_share(
                 mesh.facet_centroid, facets["dissipated_J"], specimen,

@@ -193,7 +193,11 @@ def calibration_table(ctx: Context) -> pd.DataFrame:
     return pd.DataFrame(rows)
 
 
-WINKLER_EXTRA = ("crack_direction_deg",)
+# Winkler's crack path, without a measured value in the data: the inclination at the corner and
+# where the cracking starts (measures.crack_origin; "crack_origin_at_corner": the share of the
+# runs whose origin is nearer the re-entrant corner than the load strip; Winkler's crack starts
+# at the re-entrant corner, a description of the test: the data hold no crack position)
+WINKLER_EXTRA = ("crack_direction_deg", "crack_origin_corner_m", "crack_origin_at_corner")
 
 
 # the element size of continuum_stiffness: 67.06 kN/mm at 5 mm, 66.58 at 2.5 mm, 68.02 at 10 mm
@@ -204,7 +208,7 @@ CONTINUUM_ELEMENT_M = 0.005
 def winkler_prediction_table(ctx: Context) -> pd.DataFrame:
     """tables.winkler_table for the predictions (group winkler: the other seeds at the fit's
     l_min) and for each l_min of group winkler_size (seed 1; the fit's own l_min is the
-    calibrated case), with the crack inclination at the corner (no experimental value here);
+    calibrated case), with the crack path (WINKLER_EXTRA; no experimental value);
     ``agrees``: |ratio - 1| <= 10 % (findings.REASONABLE_MATCH_PCT). On the initial-stiffness
     rows ``continuum`` is the panel's linear-elastic stiffness (continuum_stiffness) and the
     model's and the experiment's stiffness are given over it: the elastic truth both are held to."""
@@ -224,7 +228,12 @@ def winkler_prediction_table(ctx: Context) -> pd.DataFrame:
         t = tb.winkler_table(runs.assign(group="winkler"), experiments, curve)
         for measure in WINKLER_EXTRA:
             for engine, g in runs.groupby("engine"):
-                v = g[measure].dropna()
+                if measure == "crack_origin_at_corner":
+                    cracked = g["crack_origin_corner_m"].notna()
+                    v = pd.Series([1.0] * tb.origin_at_corner(g[cracked])
+                                  + [0.0] * (int(cracked.sum()) - tb.origin_at_corner(g[cracked])))
+                else:
+                    v = g[measure].dropna()
                 t = pd.concat([t, pd.DataFrame([{
                     "measure": measure, "engine": engine, "u_m": t["u_m"].iloc[0] if len(t) else np.nan,
                     "model_mean": v.mean() if len(v) else np.nan,

@@ -28,12 +28,20 @@ def winkler_statements(winkler: pd.DataFrame) -> list[str]:
     against the experiment, the ratio, and AGREES / DISAGREES (|ratio - 1| <= 10 %)."""
     units = {"peak_force_N": (1e-3, "kN"), "disp_at_peak_m": (1e3, "mm"),
              "initial_stiffness_N_m": (1e-6, "kN/mm"), "work_to_u_J": (1.0, "J"),
-             "dissipated_to_u_J": (1.0, "J"), "crack_direction_deg": (1.0, "deg")}
+             "dissipated_to_u_J": (1.0, "J"), "crack_direction_deg": (1.0, "deg"),
+             "crack_origin_corner_m": (1e3, "mm from the re-entrant corner")}
     lines = []
     for _, r in winkler.iterrows():
         scale, unit = units.get(r["measure"], (1.0, ""))
         std = "" if pd.isna(r["model_std"]) else f" ± {scale * r['model_std']:.4g}"
         model = f"{scale * r['model_mean']:.4g}{std} {unit} (n {int(r['model_n'])})"
+        if r["measure"] == "crack_origin_at_corner":
+            n = int(r["model_n"])
+            lines.append(f"- {r['case']}, {r['engine']}, where the cracking starts: nearer the "
+                         f"re-entrant corner than the load strip in {round(r['model_mean'] * n)} "
+                         f"of {n} runs; Winkler's crack starts at the corner (described; no "
+                         "position in the data)")
+            continue
         if pd.isna(r["experiment"]):
             lines.append(f"- {r['case']}, {r['engine']}, {r['measure']}: model {model}; no "
                          "experimental value")

@@ -131,11 +131,19 @@ def sensitivity_table(table: pd.DataFrame) -> pd.DataFrame:
                                        "peak_mean_N", "reference_peak_mean_N", "change_of_means_pct"])
 
 
+def origin_at_corner(runs: pd.DataFrame) -> int:
+    """Runs whose cracking starts nearer the re-entrant corner than the load strip
+    (measures.crack_origin)."""
+    return int((column(runs, "crack_origin_corner_m", np.nan)
+                < column(runs, "crack_origin_strip_m", np.nan)).sum())
+
+
 def comparison_table(table: pd.DataFrame, group: str, by: str) -> pd.DataFrame:
     """Runs of ``group`` against the rate series (reference, damage) at the same engine and
     rate, per value of the tag ``by``: peak load, displacement and time at peak, loading-area
-    share (mean, std, n over seeds), and the change of the mean peak against the reference
-    rows, 100 (mean P / mean P_reference - 1). The reference rows are included (their ``by``
+    share (mean, std, n over seeds), the change of the mean peak against the reference rows,
+    100 (mean P / mean P_reference - 1), and the runs whose cracking starts at the corner
+    (origin_at_corner) of those with a crack (origin_n). The reference rows are included (their ``by``
     value: ramp_t0_s 0, the rate series' l_min, variant "reference")."""
     runs = select(table, group)
     refs = select(table, "rate_series", reference=True)
@@ -154,11 +162,13 @@ def comparison_table(table: pd.DataFrame, group: str, by: str) -> pd.DataFrame:
                      **_stats(g["first_peak_force_N"], "first_peak_N"),
                      **_stats(g["loading_area_share"], "loading_area_share"),
                      "change_of_means_pct": 100 * (g["peak_force_N"].mean()
-                                                   / ref["peak_force_N"].mean() - 1)})
+                                                   / ref["peak_force_N"].mean() - 1),
+                     "origin_at_corner_n": origin_at_corner(g),
+                     "origin_n": int(column(g, "crack_origin_corner_m", np.nan).notna().sum())})
     return pd.DataFrame(rows, columns=_columns(
         ["engine", "rate_m_s", by, "is_reference"],
         ["peak_N", "disp_at_peak_m", "time_at_peak_s", "first_peak_N", "loading_area_share"],
-        ["change_of_means_pct"]))
+        ["change_of_means_pct", "origin_at_corner_n", "origin_n"]))
 
 
 def t0_table(table: pd.DataFrame) -> pd.DataFrame:
@@ -220,7 +230,9 @@ def remedy_sensitivity_table(table: pd.DataFrame) -> pd.DataFrame:
 def crack_table(table: pd.DataFrame) -> pd.DataFrame:
     """Per rate and engine (rate series, reference, damage): crack inclination at the corner,
     number of branches (mean, median, min, max over seeds), loading-area share of the
-    dissipated energy and the number of cracked facets (measures.py defines each)."""
+    dissipated energy, the number of cracked facets, and where the cracking starts (distance of
+    its origin from the corner; runs whose origin is nearer the corner than the load strip, of
+    those with a crack) (measures.py defines each)."""
     runs = select(table, "rate_series", reference=True)
     rows = []
     for (rate, engine), g in runs.groupby(["rate_m_s", "engine"]):
@@ -231,11 +243,14 @@ def crack_table(table: pd.DataFrame) -> pd.DataFrame:
                      "crack_branches_min": g["crack_branches"].min(),
                      "crack_branches_max": g["crack_branches"].max(),
                      **_stats(g["loading_area_share"], "loading_area_share"),
-                     "n_damaged_final_mean": g["n_damaged_final"].mean()})
+                     "n_damaged_final_mean": g["n_damaged_final"].mean(),
+                     **_stats(column(g, "crack_origin_corner_m", np.nan), "crack_origin_corner_m"),
+                     "origin_at_corner_n": origin_at_corner(g)})
     return pd.DataFrame(rows, columns=[
         *_columns(["rate_m_s", "engine"], ["crack_direction_deg", "crack_branches"], []),
         "crack_branches_median", "crack_branches_min", "crack_branches_max",
-        *_columns([], ["loading_area_share"], []), "n_damaged_final_mean"])
+        *_columns([], ["loading_area_share"], []), "n_damaged_final_mean",
+        *_columns([], ["crack_origin_corner_m"], []), "origin_at_corner_n"])
 
 
 WINKLER_MEASURES = ("peak_force_N", "disp_at_peak_m", "initial_stiffness_N_m", "work_to_u_J",
