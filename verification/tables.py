@@ -143,8 +143,8 @@ def comparison_table(table: pd.DataFrame, group: str, by: str) -> pd.DataFrame:
     rate, per value of the tag ``by``: peak load, displacement and time at peak, loading-area
     share (mean, std, n over seeds), the change of the mean peak against the reference rows,
     100 (mean P / mean P_reference - 1), and the runs whose cracking starts at the corner
-    (origin_at_corner) of those with a crack (origin_n). The reference rows are included (their ``by``
-    value: ramp_t0_s 0, the rate series' l_min, variant "reference")."""
+    (origin_at_corner) of those with a crack (origin_n). The reference rows are included
+    (their ``by`` value: ramp_t0_s 0, the rate series' l_min, variant "reference")."""
     runs = select(table, group)
     refs = select(table, "rate_series", reference=True)
     refs = refs[refs.set_index(["engine", "rate_m_s"]).index.isin(
