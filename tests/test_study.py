@@ -272,6 +272,8 @@ def test_cost_model_scales_with_the_simulated_time_and_the_dt():
     stepping = cost.engine_cost_s("yade", base) - fixed
     assert stepping > 0
     assert cost.engine_cost_s("yade", longer) - fixed == pytest.approx(2 * stepping, rel=1e-12)
+    platen = cost.engine_cost_s("yade", base + ["--platen", "0.02"]) - fixed     # a shorter step
+    assert platen == pytest.approx(cost.PLATEN_DT_FACTOR * stepping, rel=1e-12)
     # lattice_ref on YADE's dt (dt_from) at half YADE's safety factor: twice YADE's steps, and in
     # proportion to lattice_ref's own dt over YADE's
     own = cost.run_cost_s("lattice_ref", base)

@@ -35,6 +35,11 @@ PARTICLES_PER_L3 = 0.72
 YADE_STEP_S = {333: 1.86e-3, 2047: 7.9e-3, 3923: 10.3e-3, 14868: 85e-3}   # N -> s per step
 YADE_DT_S = {0.0075: 1.2e-6, 0.015: 2.29e-6, 0.03: 4.66e-6}             # l_min -> s, paper's material
 YADE_START_S = 10.0
+# A glued steel platen (--platen) shortens YADE's stable step 2-6 times, by seed: a platen cell
+# whose interface facets are short (its nucleus near the glued plane) has the largest sum(A/L)/V
+# and sets omega_max (15 mm L, seeds 1-3: dt_crit 1.48, 0.48, 0.72 us against 2.83-3.02 us
+# without; the study's 54 platen runs took 1.7-2.6 times the estimate without this factor)
+PLATEN_DT_FACTOR = 2.5
 MESH_S_PER_PARTICLE = 1.5e-3
 LATTICE_STEP_S_PER_PARTICLE = 1.0e-4
 LATTICE_STATIC_S = 650.0                 # the paper's L at 15 mm (2047 particles) to 2 mm
@@ -92,7 +97,7 @@ def _case_numbers(args: list, specimen_volume: float) -> dict:
     return {"l_min": l_min, "rate": rate, "u_end": u_end, "ramp": ramp, "c_p": c_p,
             "static": rate < QUASI_STATIC_RATE or v.get("static") is True,
             "particles": PARTICLES_PER_L3 * specimen_volume / l_min ** 3,
-            "scale": float(sets.get("scale", 1.0)),
+            "scale": float(sets.get("scale", 1.0)), "platen": "platen" in v,
             "volume_ratio": specimen_volume / PAPER_VOLUME_M3, "t_end": v.get("t-end")}
 
 
@@ -113,6 +118,8 @@ def engine_cost_s(engine: str, args: list) -> float:
         v_run = QUASI_STATIC_RATE if n["rate"] < QUASI_STATIC_RATE else n["rate"]
         t_run = n["u_end"] / v_run + 0.5 * n["ramp"]
         dt = _loglog(YADE_DT_S, n["l_min"]) * PAPER_CP / n["c_p"]
+        if n["platen"]:
+            dt /= PLATEN_DT_FACTOR
         step = _loglog(YADE_STEP_S, n["particles"])
         return YADE_START_S + start + t_run / dt * step
     if n["static"]:
