@@ -508,7 +508,9 @@ def _print_estimate(plan: Plan) -> None:
 
 
 def _print_progress(plan: Plan, cores: int) -> None:
-    """What is done of the study (verification.run_tables.summary_table) and what is left."""
+    """What is done of the study (verification.run_tables.summary_table) and what is left. It
+    counts results folders: a run whose command line changed since it ran (Snakemake reruns it;
+    ``snakemake -n`` lists it) counts as done."""
     from .run_tables import summary_table
     table = summary_table(plan)
     hours = {"estimated_core_s": "estimated_core_h", "done_estimated_core_s": "done_estimated_core_h",
