@@ -21,6 +21,7 @@ from __future__ import annotations
 
 import math
 
+from lattice_ref.implicit.timestep import WAVE_FRACTION
 from lattice_ref.material import meso_elastic
 from lattice_ref.params import MATERIAL_DEFAULTS
 from lattice_ref.runconfig import QUASI_STATIC_RATE
@@ -110,6 +111,16 @@ def _specimen_volume(args: list) -> float:
     return make_specimen(v.get("specimen", "lspecimen"), **params).volume
 
 
+def _yade_dt(n: dict) -> float:
+    """YADE's step at dt_safety 0.8 for the case numbers ``n`` (without a platen)."""
+    return _loglog(YADE_DT_S, n["l_min"]) * PAPER_CP / n["c_p"]
+
+
+def _lattice_dt(n: dict) -> float:
+    """lattice_ref's default dynamic step (lattice_ref.implicit.timestep.default_time_step)."""
+    return WAVE_FRACTION * n["l_min"] / n["c_p"]
+
+
 def engine_cost_s(engine: str, args: list) -> float:
     """Estimated core seconds of one engine run with command-line ``args`` (to u_end)."""
     n = _case_numbers(args, _specimen_volume(args))
@@ -117,17 +128,15 @@ def engine_cost_s(engine: str, args: list) -> float:
     if engine == "yade":
         v_run = QUASI_STATIC_RATE if n["rate"] < QUASI_STATIC_RATE else n["rate"]
         t_run = n["u_end"] / v_run + 0.5 * n["ramp"]
-        dt = _loglog(YADE_DT_S, n["l_min"]) * PAPER_CP / n["c_p"]
-        if n["platen"]:
-            dt /= PLATEN_DT_FACTOR
+        dt = _yade_dt(n) / (PLATEN_DT_FACTOR if n["platen"] else 1.0)
         step = _loglog(YADE_STEP_S, n["particles"])
         return YADE_START_S + start + t_run / dt * step
     if n["static"]:
         travel = max(LATTICE_STATIC_MIN_FRACTION, n["u_end"] / (2e-3 * n["scale"]))
         return LATTICE_START_S + start + LATTICE_STATIC_S * n["particles"] / 2047 * travel
     t_run = n["u_end"] / n["rate"] + 0.5 * n["ramp"]
-    dt = 0.5 * n["l_min"] / n["c_p"]
-    return LATTICE_START_S + start + t_run / dt * LATTICE_STEP_S_PER_PARTICLE * n["particles"]
+    steps = t_run / _lattice_dt(n)
+    return LATTICE_START_S + start + steps * LATTICE_STEP_S_PER_PARTICLE * n["particles"]
 
 
 def result_bytes(args: list) -> float:
@@ -141,10 +150,8 @@ def run_cost_s(engine: str, args: list, dt_source_args: list | None = None) -> f
     if dt_source_args is None:
         return engine_cost_s(engine, args)
     n = _case_numbers(args, _specimen_volume(args))
-    yade_dt = _loglog(YADE_DT_S, n["l_min"]) * PAPER_CP / n["c_p"] * \
-        float(_values(dt_source_args).get("dt-safety", 0.8)) / 0.8
-    own_dt = 0.5 * n["l_min"] / n["c_p"]
-    return engine_cost_s(engine, args) * own_dt / yade_dt
+    yade_dt = _yade_dt(n) * float(_values(dt_source_args).get("dt-safety", 0.8)) / 0.8
+    return engine_cost_s(engine, args) * _lattice_dt(n) / yade_dt
 
 
 def calibration_cost_s(engine: str, args: list, maxiter: int) -> float:

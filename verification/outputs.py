@@ -250,9 +250,6 @@ def figure(name: str, ctx: Context, path: str) -> None:
 
 
 # ---------------------------------------------------------------------------------------------
-# Report
-
-# ---------------------------------------------------------------------------------------------
 
 def main(argv=None) -> int:
     p = argparse.ArgumentParser(prog=PROG, allow_abbrev=False)

@@ -60,12 +60,11 @@ def summary_table(plan: st.Plan) -> pd.DataFrame:
         for r in done:
             s = _benchmark_s(r.benchmark)
             measured.append(s if np.isfinite(s) else float(infos[r.id].get("wall_s") or math.nan))
-        done_estimate = sum(r.cost_s for r in done)
+        estimate, done_estimate = sum(r.cost_s for r in runs), sum(r.cost_s for r in done)
         return {"group": name, "planned": len(runs), "done": len(done),
                 "incomplete": len(incomplete), "missing": len(runs) - len(done),
-                "estimated_core_s": sum(r.cost_s for r in runs),
-                "done_estimated_core_s": done_estimate,
-                "missing_estimated_core_s": sum(r.cost_s for r in runs) - done_estimate,
+                "estimated_core_s": estimate, "done_estimated_core_s": done_estimate,
+                "missing_estimated_core_s": estimate - done_estimate,
                 "job_wall_s": float(np.nansum(measured)) if measured else 0.0,
                 "results_MB": sum(_folder_bytes(r.folder) for r in done) / 1e6,
                 "incomplete_ids": " ".join(r.id for r in incomplete)}
@@ -228,12 +227,8 @@ def winkler_prediction_table(ctx: Context) -> pd.DataFrame:
         t = tb.winkler_table(runs.assign(group="winkler"), experiments, curve)
         for measure in WINKLER_EXTRA:
             for engine, g in runs.groupby("engine"):
-                if measure == "crack_origin_at_corner":
-                    cracked = g["crack_origin_corner_m"].notna()
-                    v = pd.Series([1.0] * tb.origin_at_corner(g[cracked])
-                                  + [0.0] * (int(cracked.sum()) - tb.origin_at_corner(g[cracked])))
-                else:
-                    v = g[measure].dropna()
+                v = (tb.starts_at_corner(g) if measure == "crack_origin_at_corner"
+                     else g[measure]).dropna()
                 t = pd.concat([t, pd.DataFrame([{
                     "measure": measure, "engine": engine, "u_m": t["u_m"].iloc[0] if len(t) else np.nan,
                     "model_mean": v.mean() if len(v) else np.nan,

@@ -131,11 +131,17 @@ def sensitivity_table(table: pd.DataFrame) -> pd.DataFrame:
                                        "peak_mean_N", "reference_peak_mean_N", "change_of_means_pct"])
 
 
+def starts_at_corner(runs: pd.DataFrame) -> pd.Series:
+    """Per run: 1.0 where its cracking starts nearer the re-entrant corner than the load strip
+    (measures.crack_origin), 0.0 where nearer the strip, NaN without a crack."""
+    corner = column(runs, "crack_origin_corner_m", np.nan).astype(float)
+    strip = column(runs, "crack_origin_strip_m", np.nan).astype(float)
+    return (corner < strip).astype(float).where(corner.notna())
+
+
 def origin_at_corner(runs: pd.DataFrame) -> int:
-    """Runs whose cracking starts nearer the re-entrant corner than the load strip
-    (measures.crack_origin)."""
-    return int((column(runs, "crack_origin_corner_m", np.nan)
-                < column(runs, "crack_origin_strip_m", np.nan)).sum())
+    """Runs whose cracking starts at the corner (starts_at_corner)."""
+    return int(starts_at_corner(runs).sum())
 
 
 def comparison_table(table: pd.DataFrame, group: str, by: str) -> pd.DataFrame:
@@ -164,7 +170,7 @@ def comparison_table(table: pd.DataFrame, group: str, by: str) -> pd.DataFrame:
                      "change_of_means_pct": 100 * (g["peak_force_N"].mean()
                                                    / ref["peak_force_N"].mean() - 1),
                      "origin_at_corner_n": origin_at_corner(g),
-                     "origin_n": int(column(g, "crack_origin_corner_m", np.nan).notna().sum())})
+                     "origin_n": int(starts_at_corner(g).notna().sum())})
     return pd.DataFrame(rows, columns=_columns(
         ["engine", "rate_m_s", by, "is_reference"],
         ["peak_N", "disp_at_peak_m", "time_at_peak_s", "first_peak_N", "loading_area_share"],
