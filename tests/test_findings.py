@@ -270,3 +270,18 @@ def test_regain_evidence_says_where_the_cracking_starts():
     assert "starts at the corner, not under the load: 0.00025 m/s 3 of 3" in evidence
     assert "0.74 m/s 0 of 3" in evidence and "2.4 m/s 0 of 3" in evidence
     assert status[name] == _status(study())[0][name]
+
+
+def test_elastic_evidence_gives_the_inelastic_first_peak():
+    """Where the inelastic maximum comes after an inertial first peak that the elastic run
+    shares, the reading (elastic first peak against the inelastic maximum) still fails, and the
+    evidence gives the inelastic first peak beside it."""
+    table = study(elastic={0.1: 1 / 1.1})
+    slow = (table["group"] == "rate_series") & (table["rate_m_s"] == 0.1)
+    table.loc[slow, "first_peak_force_N"] = table.loc[slow, "peak_force_N"] / 1.1
+    status, result = _status(table)
+    name = _name("0.1 m/s")
+    assert status[name] == fd.FAIL
+    evidence = result.set_index("finding").loc[name, "evidence"]
+    assert "inelastic peak" in evidence and "-9.1%" in evidence
+    assert "inelastic first peak" in evidence and "elastic +0.0% of it" in evidence

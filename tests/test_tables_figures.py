@@ -87,6 +87,8 @@ def test_peak_table(study):
             assert row["peak_N_std"] == pytest.approx(np.std(values, ddof=1))
             assert row["peak_N_n"] == len(seeds)
             assert row["disp_at_peak_m_mean"] == pytest.approx(0.3e-3)
+            assert row["first_peak_N_mean"] == pytest.approx(np.mean(values))  # one peak
+            assert row["first_peak_N_n"] == len(seeds)
             assert row["experiment_how_obtained"] == "not available"
             assert np.isnan(row["peak_over_experiment"])
     el = _row(peaks, engine="yade", rate_m_s=2.4)

@@ -253,9 +253,14 @@ def _elastic_vs_inelastic(study, engine, rate):
     if row["elastic_first_peak_N_n"] == 0:
         return np.nan, f"{rate:g} m/s: no first peak in the {row['elastic_runs']} elastic runs"
     rel = row["elastic_first_peak_N_mean"] / row["peak_N_mean"] - 1
-    return rel, (f"{rate:g} m/s: elastic first peak {row['elastic_first_peak_N_mean'] / 1e3:.2f} kN "
-                 f"(n {row['elastic_first_peak_N_n']}), inelastic peak "
-                 f"{row['peak_N_mean'] / 1e3:.2f} kN (n {row['peak_N_n']}): {rel:+.1%}")
+    text = (f"{rate:g} m/s: elastic first peak {row['elastic_first_peak_N_mean'] / 1e3:.2f} kN "
+            f"(n {row['elastic_first_peak_N_n']}), inelastic peak "
+            f"{row['peak_N_mean'] / 1e3:.2f} kN (n {row['peak_N_n']}): {rel:+.1%}")
+    if row["first_peak_N_n"] > 0:               # where the maximum comes after the first peak
+        first = row["elastic_first_peak_N_mean"] / row["first_peak_N_mean"] - 1
+        text += (f" (not part of the reading: inelastic first peak "
+                 f"{row['first_peak_N_mean'] / 1e3:.2f} kN, elastic {first:+.1%} of it)")
+    return rel, text
 
 
 def check_elastic_same_at_low_rate(study, engine):

@@ -48,9 +48,9 @@ def _stats(values: pd.Series, prefix: str) -> dict:
 
 
 def peak_table(table: pd.DataFrame, experiments: pd.DataFrame) -> pd.DataFrame:
-    """Per rate and engine: peak load and displacement at peak of the rate series (reference,
-    damage), the first peak of the elastic runs (measures.first_peak; elastic_runs counts the
-    runs, elastic_first_peak_N_n those with a first peak), the Ožbolt et al.
+    """Per rate and engine: peak load, displacement at peak and first peak (measures.first_peak)
+    of the rate series (reference, damage), the first peak of the elastic runs (elastic_runs
+    counts the runs, elastic_first_peak_N_n those with a first peak), the Ožbolt et al.
     experiment at that rate and the ratio of the mean peak to it (NaN where not available)."""
     inelastic = select(table, "rate_series", reference=True)
     elastic = select(table, "elastic", elastic=True)
@@ -64,6 +64,7 @@ def peak_table(table: pd.DataFrame, experiments: pd.DataFrame) -> pd.DataFrame:
         row = {"rate_m_s": rate, "engine": engine,
                **_stats(inel["peak_force_N"], "peak_N"),
                **_stats(inel["disp_at_peak_m"], "disp_at_peak_m"),
+               **_stats(inel["first_peak_force_N"], "first_peak_N"),
                **_stats(el["first_peak_force_N"], "elastic_first_peak_N"),
                "elastic_runs": len(el),
                "experiment_peak_N": exp.get("peak_force_N", np.nan),
@@ -72,7 +73,7 @@ def peak_table(table: pd.DataFrame, experiments: pd.DataFrame) -> pd.DataFrame:
         row["peak_over_experiment"] = row["peak_N_mean"] / row["experiment_peak_N"]
         rows.append(row)
     return pd.DataFrame(rows, columns=_columns(
-        ["rate_m_s", "engine"], ["peak_N", "disp_at_peak_m", "elastic_first_peak_N"],
+        ["rate_m_s", "engine"], ["peak_N", "disp_at_peak_m", "first_peak_N", "elastic_first_peak_N"],
         ["elastic_runs", "experiment_peak_N", "experiment_peak_std_N", "experiment_how_obtained",
          "peak_over_experiment"]))
 
