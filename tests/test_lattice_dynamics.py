@@ -1,5 +1,8 @@
 """Newmark integration of the implicit engine: energy conservation, convergence order in dt,
 energy balance with damage (paper section 2.2, damage-law.md 5)."""
+import gc
+import weakref
+
 import numpy as np
 import pytest
 import scipy.linalg
@@ -147,3 +150,54 @@ def test_dissipative_newmark_equals_the_recurrence_of_eqs_5_6():
     assert np.abs(result.state.v - v).max() <= 1e-7 * np.abs(v).max()
     total = result.response["kinetic_J"] + result.response["elastic_J"]
     assert total[-1] < 0.999 * total[0]
+
+
+def _elastic_history(mesh, E_factor, rho_factor, n_steps):
+    """Force history of the elastic prism under a constant load velocity with E and rho scaled,
+    the step following the wave speed (dt = 0.5 l_min / c_p, the engine's rule)."""
+    law = ElasticLaw.from_macro(E=E_factor * MATERIAL_DEFAULTS["E"], nu=MATERIAL_DEFAULTS["nu"],
+                                rho=rho_factor * MATERIAL_DEFAULTS["rho"])
+    problem = implicit.make_problem(mesh, law, LoadHistory(1.0))
+    dt = 0.5 * 0.01 / implicit.p_wave_speed(law)
+    result = implicit.run(problem, implicit.init_state(problem),
+                          implicit.Controls(dt=dt, t_end=n_steps * dt))
+    assert result.complete and len(result.iterations) == n_steps
+    return np.asarray(result.response["time_s"]), np.asarray(result.response["force_N"])
+
+
+def test_elastic_dynamics_is_similar_under_scaled_stiffness_and_density():
+    """Dynamic similarity of the linear lattice M q'' + K q = 0 under a load velocity v:
+    E x k gives F(t) = sqrt(k) F_1(sqrt(k) t), rho x k gives F(t) = sqrt(k) F_1(t / sqrt(k))
+    (the wave speed sqrt(E / rho) sets the time scale, the impedance sqrt(E rho) v the force),
+    both x k gives F = k F_1. With the step following the wave speed, step n of each run maps
+    onto step n of the reference, so the histories agree row by row to roundoff; the first
+    peak of an elastic run thus scales with sqrt(E rho) (the study's E and rho x 1.5 both raise
+    the peak by sqrt(1.5) - 1 = 22.5 % where the peak is the elastic first peak)."""
+    mesh = build_mesh(make_specimen("prism", size_x=0.05, size_y=0.1, size_z=0.03), 0.01, 2)
+    k, n = 1.5, 100
+    t1, f1 = _elastic_history(mesh, 1, 1, n)
+    for E_factor, rho_factor, time_scale, force_scale in ((k, 1, k ** -0.5, k ** 0.5),
+                                                          (1, k, k ** 0.5, k ** 0.5), (k, k, 1, k)):
+        t, f = _elastic_history(mesh, E_factor, rho_factor, n)
+        assert t == pytest.approx(time_scale * t1, rel=1e-12, abs=0)
+        assert np.abs(f / force_scale - f1).max() <= 1e-12 * np.abs(f1).max(), (E_factor, rho_factor)
+
+
+def test_a_run_keeps_rows_not_states():
+    """The recorder keeps each accepted step's response row, not its state (a state holds the
+    run's arrays: keeping them all made the paper's L at 0.1 m/s grow to 12 GB and be killed for
+    memory): while the run goes on, the states of the earlier steps are freed."""
+    mesh = build_mesh(make_specimen("prism", size_x=0.05, size_y=0.1, size_z=0.03), 0.01, 2)
+    problem = implicit.make_problem(mesh, ELASTIC, LoadHistory(1.0))
+    dt = 0.5 * 0.01 / implicit.p_wave_speed(ELASTIC)
+    seen, alive = [], []
+
+    def observer(state, info):
+        seen.append(weakref.ref(state))
+        gc.collect()
+        alive.append(sum(ref() is not None for ref in seen))
+
+    result = implicit.run(problem, implicit.init_state(problem),
+                          implicit.Controls(dt=dt, t_end=20 * dt), observer=observer)
+    assert len(seen) == 20 and len(result.response["force_N"]) == 21
+    assert max(alive) <= 2, alive                 # this step's state and the one before

@@ -199,6 +199,51 @@ def test_loose_spinning_particles_keep_the_energy_balance(tmp_path):
     assert r["drift"] <= 1e-4                   # measured 3.2e-5 (YADE's own rotation update)
 
 
+SIMILARITY = """
+K, STEPS = 1.5, 200
+runs = {}
+for name, E, rho, time_scale in (("reference", 1, 1, 1), ("stiff", K, 1, K ** -0.5),
+                                 ("heavy", 1, K, K ** 0.5), ("both", K, K, 1)):
+    O.reset()
+    law = ElasticLaw.from_macro(E=E * MATERIAL_DEFAULTS["E"], nu=MATERIAL_DEFAULTS["nu"],
+                                rho=rho * MATERIAL_DEFAULTS["rho"])
+    dt = time_scale * runs["reference"]["dt"] if runs else None
+    engine = facetlaw.build(mesh, law, LoadHistory(0.01), record_every=1, dt=dt,
+                            log=lambda *a: None)
+    for n in range(STEPS):
+        O.step()
+    engine.finish()
+    r = engine.response()
+    runs[name] = {"dt": engine.dt, "dt_crit": engine.dt_crit, "time": r["time_s"].tolist(),
+                  "force": r["force_N"].tolist()}
+print(json.dumps(runs))
+"""
+
+
+def test_elastic_dynamics_is_similar_under_scaled_stiffness_and_density(tmp_path):
+    """Dynamic similarity (as lattice_ref's test): E x k gives F(t) = sqrt(k) F_1(sqrt(k) t),
+    rho x k gives F(t) = sqrt(k) F_1(t / sqrt(k)), both x k gives F = k F_1; dt_crit follows the
+    wave speed, and with dt scaled by it step n maps onto step n. YADE's kinematics are those of
+    finite rotations and its positions absolute, so the time-scaled runs agree to 1e-6 of the
+    force (measured 7e-8 and 9e-8 at 0.01 m/s, 2e-8 at 1e-4 m/s: roundoff of the positions; an
+    inertia or mass off by the density would be off by percents); the E and rho x k run moves
+    exactly as the reference and agrees to roundoff."""
+    rc, out, err = yade(tmp_path, source=SIMILARITY)
+    assert rc == 0, err
+    r = result(out)
+    ref = r["reference"]
+    f1, t1 = np.array(ref["force"]), np.array(ref["time"])
+    k = 1.5
+    for name, time_scale, force_scale, tolerance in (("stiff", k ** -0.5, k ** 0.5, 1e-6),
+                                                     ("heavy", k ** 0.5, k ** 0.5, 1e-6),
+                                                     ("both", 1.0, k, 1e-10)):
+        run = r[name]
+        assert run["dt_crit"] == pytest.approx(time_scale * ref["dt_crit"], rel=1e-9)
+        assert np.array(run["time"]) == pytest.approx(time_scale * t1, rel=1e-12, abs=0)
+        error = np.abs(np.array(run["force"]) / force_scale - f1).max() / np.abs(f1).max()
+        assert error <= tolerance, (name, error)
+
+
 def _script(name):
     return os.path.join(ROOT, "yade_scripts", name)
 

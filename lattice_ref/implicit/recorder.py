@@ -51,14 +51,22 @@ class RunResult:
         return float(np.max(np.abs(self.energy_balance())) / scale) if scale > 0 else 0.0
 
 
+def _row(state: State) -> tuple:
+    """The response row of a state (RESPONSE_FIELDS), kept instead of the state itself: a state
+    holds the run's arrays (about 1 MB on the paper's L at 15 mm, 12 GB over its 12,000 steps at
+    0.1 m/s)."""
+    return tuple(getattr(state, name) for name in RESPONSE_FIELDS.values())
+
+
 class Recorder:
-    """Accepted states of a run. ``numerical`` is the cumulative numerical energy [J] that the
-    dynamic fallback books (control.py); each row records its value at acceptance."""
+    """Accepted states of a run: their response rows, the last state, the damage snapshots and
+    the peak. ``numerical`` is the cumulative numerical energy [J] that the dynamic fallback books
+    (control.py); each row records its value at acceptance."""
 
     def __init__(self, state: State, t_stop: float, n_snapshots: int, stopper: StopRules | None,
                  observer=None):
         self.state, self.t_stop, self.stopper, self.observer = state, t_stop, stopper, observer
-        self.rows, self.numerical_rows = [state], [0.0]
+        self.rows, self.numerical_rows = [_row(state)], [0.0]
         self.numerical = 0.0
         self.iterations, self.steps_dt = [], []
         self.rejected = 0
@@ -69,7 +77,7 @@ class Recorder:
 
     def accept(self, state: State, iterations: int, dt: float, dynamic: bool) -> None:
         self.state = state
-        self.rows.append(state)
+        self.rows.append(_row(state))
         self.numerical_rows.append(self.numerical)
         self.iterations.append(iterations)
         self.steps_dt.append(dt)
@@ -95,8 +103,8 @@ class Recorder:
             snapshots.append((self.peak[2], self.peak[1]))
         snapshots.append((self.state.t, self.state.facets.damage.copy()))
         snapshots.sort(key=lambda s: s[0])
-        response = {col: np.array([getattr(s, name) for s in self.rows])
-                    for col, name in RESPONSE_FIELDS.items()}
+        columns = zip(*self.rows)
+        response = {col: np.array(values) for col, values in zip(RESPONSE_FIELDS, columns)}
         return RunResult(state=self.state, response=response,
                          iterations=np.array(self.iterations, dtype=int),
                          dt=np.array(self.steps_dt), rejected=self.rejected,
