@@ -152,7 +152,7 @@ def test_each_finding_can_fail(prefix, kwargs):
     ("1.0 and 2.4", ("elastic",), "at 2.4 m/s"),
     ("finer mesh", ("particle_size",), "finer and a coarser"),
     ("peak grows", ("rate_series",), "rate series"),
-    ("crack branches", ("rate_series",), "crack measures"),
+    ("crack branches", ("rate_series",), "crack measures at the quasi-static rate"),
     ("platen: no cracking", ("remedy",), "platen runs at rates >= 0.74 m/s"),
     ("elastic zone: quasi-static", ("remedy",), "quasi-static elastic zone runs"),
     ("platen: ft and Gt", ("remedy",), "platen runs with ft or Gt x1.5 at 1 or 2.4 m/s"),
@@ -285,3 +285,14 @@ def test_elastic_evidence_gives_the_inelastic_first_peak():
     evidence = result.set_index("finding").loc[name, "evidence"]
     assert "inelastic peak" in evidence and "-9.1%" in evidence
     assert "inelastic first peak" in evidence and "elastic +0.0% of it" in evidence
+
+
+def test_branching_is_counted_from_the_quasi_static_rate():
+    """Without the quasi-static runs, branching is not judged on the dynamic rates alone (their
+    slowest may branch as much as the fastest: judged from 0.1 m/s this study would fail)."""
+    table = study(branches={0.1: 3, 0.35: 3, 0.74: 3})
+    assert _status(table)[0][_name("crack branches")] == fd.PASS
+    dynamic = table[~((table["group"] == "rate_series") & (table["rate_m_s"] < 0.01))]
+    status, result = _status(dynamic)
+    row = result.set_index("finding").loc[_name("crack branches")]
+    assert row["status"] == fd.NOT_COMPARABLE and "quasi-static rate" in row["evidence"]

@@ -65,7 +65,8 @@ HORIZONTAL_MAX_DEG = 22.5
 # the horizontal sector, at some dynamic rate.
 TURN_MIN_DEG = 22.5
 # "multiple cracking and crack branching": the median number of branches (measures.
-# crack_branches) over the seeds at the fastest rate is at least 2, and above the slowest's.
+# crack_branches) over the seeds at the fastest rate is at least 2, and above the quasi-static
+# rate's.
 BRANCHED = 2
 
 # "Reasonable match" of model and experiment at the quasi-static rate: within 10 %.
@@ -309,9 +310,10 @@ def check_crack_turns_vertical(study, engine):
 
 def check_crack_branches(study, engine):
     c = _crack_rows(study, engine).dropna(subset=["crack_branches_median"])
-    if len(c) < 2:
-        return _missing(["crack measures at >= 2 rates"])
-    slow, fast = c.iloc[0], c.iloc[-1]
+    qs, dyn = c[c["rate_m_s"] < DYNAMIC_THRESHOLD_M_S], c[c["rate_m_s"] >= DYNAMIC_THRESHOLD_M_S]
+    if qs.empty or dyn.empty:      # "as the rate grows": from the quasi-static rate, as the turn
+        return _missing(["crack measures at the quasi-static rate and at a dynamic rate"])
+    slow, fast = qs.iloc[0], dyn.iloc[-1]
     evidence = [", ".join(f"{r.rate_m_s:g} m/s median {r.crack_branches_median:g} "
                           f"(min {r.crack_branches_min:g}, max {r.crack_branches_max:g})"
                           for r in c.itertuples())]
@@ -526,7 +528,7 @@ FINDINGS = (
              "not consumed by one crack only and crack branching occurs.",
              "When the velocity of applied load is increased further, multiple cracking and crack "
              "branching occur."),
-            f"median branch count at the fastest rate >= {BRANCHED} and above the slowest rate's",
+            f"median branch count at the fastest rate >= {BRANCHED} and above the quasi-static rate's",
             check_crack_branches),
     Finding("finer mesh lower, coarser mesh higher peak", "3.4, Fig. 7",
             ("The finer (coarser) discretization yields lower (higher) peak loads than the reference "
