@@ -281,6 +281,11 @@ def test_cost_model_scales_with_the_simulated_time_and_the_dt():
     on_half = cost.run_cost_s("lattice_ref", base, base + ["--dt-safety", "0.4"])
     assert on_half == pytest.approx(2 * on_yade_dt, rel=1e-12)
     assert on_yade_dt != pytest.approx(own)
+    # an elastic lattice_ref run: the same steps at the elastic cost per step
+    lattice_fixed = cost.LATTICE_START_S + fixed - cost.YADE_START_S
+    elastic = cost.engine_cost_s("lattice_ref", base + ["--elastic"]) - lattice_fixed
+    assert elastic == pytest.approx((own - lattice_fixed) * cost.LATTICE_ELASTIC_STEP_S_PER_PARTICLE
+                                    / cost.LATTICE_STEP_S_PER_PARTICLE, rel=1e-12)
 
 
 def test_yaml_numbers_are_floats(tmp_path):

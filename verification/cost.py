@@ -11,10 +11,10 @@ panel's 3923 10.3 ms, 14868 85 ms), log-log interpolated; the step dt against l_
 YADE, the numba JIT, figures: 10 s) and the mesh (1.5 ms per particle). Quasi-static YADE runs
 at 0.01 m/s (mass scaling). lattice_ref: dynamic dt = 0.5 l_min / c_p (its rule min(0.5 l_min /
 c_p, t_el / 10); t_el / 10 is larger at these rates) at 1e-4 s per particle and step (0.2 s at
-15 mm, measured 0.196 s; 0.034 s at 30 mm); static about 650 s at 15 mm to 2 mm, in proportion
-to N and to u_end / (2 mm x scale), at least half of it (measured: 111 s at 30 mm to 2 mm, 90 s
-on the panel at 30 mm to 0.6 mm; the panel at 15 mm is much slower, about 45 min to 0.6 mm, so
-Winkler's calibration runs YADE, 4.2 min per evaluation). Runs with the post-peak stop usually
+15 mm, measured 0.196 s; 0.034 s at 30 mm), an elastic run at 1.1e-5 s; static about 650 s at
+15 mm to 2 mm, in proportion to N and to u_end / (2 mm x scale), at least half of it (measured:
+111 s at 30 mm to 2 mm, 90 s on the panel at 30 mm to 0.6 mm; the panel at 15 mm is much slower,
+about 45 min to 0.6 mm, so Winkler's calibration runs YADE, 4.2 min per evaluation). Runs with the post-peak stop usually
 end before u_end: the estimate is an upper bound for them.
 """
 from __future__ import annotations
@@ -43,6 +43,10 @@ YADE_START_S = 10.0
 PLATEN_DT_FACTOR = 2.5
 MESH_S_PER_PARTICLE = 1.5e-3
 LATTICE_STEP_S_PER_PARTICLE = 1.0e-4
+# An elastic run takes one Newton iteration a step on an unchanging matrix: 1.1e-5 s per particle
+# and step (measured at 15 mm: 133 s for 6362 steps at 0.1 m/s, 23 and 11 s at 1.0 and 2.4 m/s,
+# against 0.36 core hours estimated with the damage runs' figure, 2026-12-15)
+LATTICE_ELASTIC_STEP_S_PER_PARTICLE = 1.1e-5
 LATTICE_STATIC_S = 650.0                 # the paper's L at 15 mm (2047 particles) to 2 mm
 LATTICE_STATIC_MIN_FRACTION = 0.5
 LATTICE_START_S = 5.0
@@ -99,6 +103,7 @@ def _case_numbers(args: list, specimen_volume: float) -> dict:
             "static": rate < QUASI_STATIC_RATE or v.get("static") is True,
             "particles": PARTICLES_PER_L3 * specimen_volume / l_min ** 3,
             "scale": float(sets.get("scale", 1.0)), "platen": "platen" in v,
+            "elastic": v.get("elastic") is True,
             "volume_ratio": specimen_volume / PAPER_VOLUME_M3, "t_end": v.get("t-end")}
 
 
@@ -136,7 +141,8 @@ def engine_cost_s(engine: str, args: list) -> float:
         return LATTICE_START_S + start + LATTICE_STATIC_S * n["particles"] / 2047 * travel
     t_run = n["u_end"] / n["rate"] + 0.5 * n["ramp"]
     steps = t_run / _lattice_dt(n)
-    return LATTICE_START_S + start + steps * LATTICE_STEP_S_PER_PARTICLE * n["particles"]
+    per_step = LATTICE_ELASTIC_STEP_S_PER_PARTICLE if n["elastic"] else LATTICE_STEP_S_PER_PARTICLE
+    return LATTICE_START_S + start + steps * per_step * n["particles"]
 
 
 def result_bytes(args: list) -> float:
