@@ -180,7 +180,8 @@ def test_elastic_dynamics_is_similar_under_scaled_stiffness_and_density():
                                                           (1, k, k ** 0.5, k ** 0.5), (k, k, 1, k)):
         t, f = _elastic_history(mesh, E_factor, rho_factor, n)
         assert t == pytest.approx(time_scale * t1, rel=1e-12, abs=0)
-        assert np.abs(f / force_scale - f1).max() <= 1e-12 * np.abs(f1).max(), (E_factor, rho_factor)
+        error = np.abs(f / force_scale - f1).max() / np.abs(f1).max()
+        assert error <= 1e-12, (E_factor, rho_factor, error)
 
 
 def test_a_run_keeps_rows_not_states():

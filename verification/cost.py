@@ -14,8 +14,8 @@ c_p, t_el / 10); t_el / 10 is larger at these rates) at 1e-4 s per particle and 
 15 mm, measured 0.196 s; 0.034 s at 30 mm), an elastic run at 1.1e-5 s; static about 650 s at
 15 mm to 2 mm, in proportion to N and to u_end / (2 mm x scale), at least half of it (measured:
 111 s at 30 mm to 2 mm, 90 s on the panel at 30 mm to 0.6 mm; the panel at 15 mm is much slower,
-about 45 min to 0.6 mm, so Winkler's calibration runs YADE, 4.2 min per evaluation). Runs with the post-peak stop usually
-end before u_end: the estimate is an upper bound for them.
+about 45 min to 0.6 mm, so Winkler's calibration runs YADE, 4.2 min per evaluation). Runs with
+the post-peak stop usually end before u_end: the estimate is an upper bound for them.
 """
 from __future__ import annotations
 

@@ -528,7 +528,8 @@ FINDINGS = (
              "not consumed by one crack only and crack branching occurs.",
              "When the velocity of applied load is increased further, multiple cracking and crack "
              "branching occur."),
-            f"median branch count at the fastest rate >= {BRANCHED} and above the quasi-static rate's",
+            f"median branch count at the fastest rate >= {BRANCHED} and above the quasi-static "
+            "rate's",
             check_crack_branches),
     Finding("finer mesh lower, coarser mesh higher peak", "3.4, Fig. 7",
             ("The finer (coarser) discretization yields lower (higher) peak loads than the reference "

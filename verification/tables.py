@@ -73,7 +73,8 @@ def peak_table(table: pd.DataFrame, experiments: pd.DataFrame) -> pd.DataFrame:
         row["peak_over_experiment"] = row["peak_N_mean"] / row["experiment_peak_N"]
         rows.append(row)
     return pd.DataFrame(rows, columns=_columns(
-        ["rate_m_s", "engine"], ["peak_N", "disp_at_peak_m", "first_peak_N", "elastic_first_peak_N"],
+        ["rate_m_s", "engine"],
+        ["peak_N", "disp_at_peak_m", "first_peak_N", "elastic_first_peak_N"],
         ["elastic_runs", "experiment_peak_N", "experiment_peak_std_N", "experiment_how_obtained",
          "peak_over_experiment"]))
 
