@@ -150,7 +150,8 @@ def test_each_finding_can_fail(prefix, kwargs):
     ("E0 strongly", ("parametric",), "E x1.5 at 2.4 m/s"),
     ("0.1 m/s", ("elastic",), "elastic and inelastic runs at 0.1 m/s"),
     ("1.0 and 2.4", ("elastic",), "at 2.4 m/s"),
-    ("finer mesh", ("particle_size",), "finer and a coarser"),
+    ("finer mesh", ("particle_size",), "finer and a coarser particle-size run with the reference "
+                                       "at a rate >= 0.74 m/s"),
     ("peak grows", ("rate_series",), "rate series"),
     ("crack branches", ("rate_series",), "crack measures at the quasi-static rate"),
     ("platen: no cracking", ("remedy",), "platen runs at rates >= 0.74 m/s"),
@@ -296,3 +297,17 @@ def test_branching_is_counted_from_the_quasi_static_rate():
     status, result = _status(dynamic)
     row = result.set_index("finding").loc[_name("crack branches")]
     assert row["status"] == fd.NOT_COMPARABLE and "quasi-static rate" in row["evidence"]
+
+
+def test_particle_size_is_judged_where_the_loading_area_cracks():
+    """At a slow rate the crack is localized (the crack band: no mesh dependence expected), so a
+    finer mesh's higher peak there is shown, not judged; at 2.4 m/s it is judged."""
+    table = study()
+    slow = [_run("yade", "particle_size", 0.1, seed, PEAK[0.1] * (1 + 0.01 * (seed - 2)) * ratio,
+                 l_min_m=l_min) for seed in SEEDS for l_min, ratio in ((0.0075, 1.02), (0.03, 1.1))]
+    table = pd.concat([table, pd.DataFrame(slow)], ignore_index=True)
+    status, result = _status(table)
+    assert status[_name("finer mesh")] == fd.PASS
+    evidence = result.set_index("finding").loc[_name("finer mesh"), "evidence"]
+    assert "(not part of the reading: a localized crack) 0.1 m/s: l_min 7.5 mm" in evidence
+    assert _status(study(size={0.0075: 1.02}))[0][_name("finer mesh")] == fd.FAIL

@@ -69,6 +69,13 @@ TURN_MIN_DEG = 22.5
 # rate's.
 BRANCHED = 2
 
+# Particle size: the paper expects "strong dependence on discretization density" where "the
+# cracking in the loading area is highly distributed", and none where the crack is localized (its
+# crack band). The reading is judged at the rates with cracking in the loading area (from
+# REGAIN_RATE_M_S); at slower rates the crack is localized at the corner and the peaks are shown,
+# not judged.
+SIZE_JUDGED_FROM_M_S = REGAIN_RATE_M_S
+
 # "Reasonable match" of model and experiment at the quasi-static rate: within 10 %.
 REASONABLE_MATCH_PCT = 10.0
 
@@ -333,13 +340,18 @@ def check_particle_size(study, engine):
         finer, coarser = g[g["l_min_m"] < ref_l], g[g["l_min_m"] > ref_l]
         if finer.empty or coarser.empty:
             continue
-        compared = True
-        ok &= bool((finer["peak_N_mean"] < ref_p).all() and (coarser["peak_N_mean"] > ref_p).all())
-        evidence.append(f"{rate:g} m/s: " + ", ".join(
+        judged = rate >= SIZE_JUDGED_FROM_M_S
+        if judged:
+            compared = True
+            ok &= bool((finer["peak_N_mean"] < ref_p).all()
+                       and (coarser["peak_N_mean"] > ref_p).all())
+        evidence.append(("" if judged else "(not part of the reading: a localized crack) ")
+                        + f"{rate:g} m/s: " + ", ".join(
             f"l_min {1e3 * r.l_min_m:g} mm {r.peak_N_mean / 1e3:.2f} kN (n {r.peak_N_n})"
             for r in g.sort_values("l_min_m").itertuples()))
     if not compared:
-        return _missing(["a finer and a coarser particle-size run with the reference at one rate"])
+        return _missing([f"a finer and a coarser particle-size run with the reference at a rate "
+                         f">= {SIZE_JUDGED_FROM_M_S:g} m/s"])
     return _verdict(ok, evidence)
 
 
@@ -533,8 +545,11 @@ FINDINGS = (
             check_crack_branches),
     Finding("finer mesh lower, coarser mesh higher peak", "3.4, Fig. 7",
             ("The finer (coarser) discretization yields lower (higher) peak loads than the reference "
-             "simulation, respectively.",),
-            "mean peak: every finer l_min < reference l_min < every coarser l_min, at the same rate",
+             "simulation, respectively.",
+             "the cracking in the loading area is highly distributed and strong dependence on "
+             "discretization density is expected"),
+            "mean peak: every finer l_min < reference l_min < every coarser l_min, at the same "
+            f"rate, at each rate >= {SIZE_JUDGED_FROM_M_S:g} m/s (cracking in the loading area)",
             check_particle_size, ("particle_size",)),
     Finding("quasi-static: model matches the experiment", "3.4, Fig. 6",
             ("Reasonable match is for quasi-static rate, where the material parameters were "
