@@ -9,6 +9,7 @@ import scipy.linalg
 
 from lattice_ref import implicit
 from lattice_ref.boundary import Boundary
+from lattice_ref.implicit.timestep import WAVE_FRACTION
 from lattice_ref.kinematics import FacetKinematics, mass_matrix
 from lattice_ref.loading import LoadHistory
 from lattice_ref.material import DamageLaw, ElasticLaw
@@ -18,6 +19,17 @@ from lattice_ref.specimens import build_mesh, make_specimen
 
 ELASTIC = ElasticLaw.from_macro(E=MATERIAL_DEFAULTS["E"], nu=MATERIAL_DEFAULTS["nu"],
                                 rho=MATERIAL_DEFAULTS["rho"])
+L_MIN = 0.01
+
+
+def _prism():
+    """The small Voronoi prism of the dynamic runs (l_min L_MIN, seed 2)."""
+    return build_mesh(make_specimen("prism", size_x=0.05, size_y=0.1, size_z=0.03), L_MIN, 2)
+
+
+def _wave_step(law) -> float:
+    """The engine's wave rule dt = WAVE_FRACTION l_min / c_p (timestep.default_time_step)."""
+    return WAVE_FRACTION * L_MIN / implicit.p_wave_speed(law)
 
 
 def _free_free(mesh) -> Boundary:
@@ -49,7 +61,7 @@ def test_free_vibration_conserves_energy():
     mesh = regular_mesh((5, 4, 3), 0.01, jitter=0.2, seed=2)
     rng = np.random.default_rng(1)
     n = 6 * mesh.n_particles
-    dt = 0.5 * 0.01 / implicit.p_wave_speed(ELASTIC)
+    dt = _wave_step(ELASTIC)
     problem, result = _vibration(mesh, dt, 1000, 1e-6 * rng.standard_normal(n),
                                  1e-2 * rng.standard_normal(n))
     total = result.response["kinetic_J"] + result.response["elastic_J"]
@@ -88,10 +100,10 @@ def test_displacement_converges_with_second_order_in_dt():
 
 @pytest.fixture(scope="module")
 def damaging_run():
-    mesh = build_mesh(make_specimen("prism", size_x=0.05, size_y=0.1, size_z=0.03), 0.01, 2)
+    mesh = _prism()
     law = DamageLaw.from_macro(**MATERIAL_DEFAULTS)
     problem = implicit.make_problem(mesh, law, LoadHistory(1.0, ramp_t0=2e-5))
-    dt = 0.5 * 0.01 / implicit.p_wave_speed(law)
+    dt = _wave_step(law)
     return implicit.run(problem, implicit.init_state(problem), implicit.Controls(dt=dt, u_end=6e-5))
 
 
@@ -154,11 +166,11 @@ def test_dissipative_newmark_equals_the_recurrence_of_eqs_5_6():
 
 def _elastic_history(mesh, E_factor, rho_factor, n_steps):
     """Force history of the elastic prism under a constant load velocity with E and rho scaled,
-    the step following the wave speed (dt = 0.5 l_min / c_p, the engine's rule)."""
+    the step following the wave speed (_wave_step)."""
     law = ElasticLaw.from_macro(E=E_factor * MATERIAL_DEFAULTS["E"], nu=MATERIAL_DEFAULTS["nu"],
                                 rho=rho_factor * MATERIAL_DEFAULTS["rho"])
     problem = implicit.make_problem(mesh, law, LoadHistory(1.0))
-    dt = 0.5 * 0.01 / implicit.p_wave_speed(law)
+    dt = _wave_step(law)
     result = implicit.run(problem, implicit.init_state(problem),
                           implicit.Controls(dt=dt, t_end=n_steps * dt))
     assert result.complete and len(result.iterations) == n_steps
@@ -173,7 +185,7 @@ def test_elastic_dynamics_is_similar_under_scaled_stiffness_and_density():
     onto step n of the reference, so the histories agree row by row to roundoff; the first
     peak of an elastic run thus scales with sqrt(E rho) (the study's E and rho x 1.5 both raise
     the peak by sqrt(1.5) - 1 = 22.5 % where the peak is the elastic first peak)."""
-    mesh = build_mesh(make_specimen("prism", size_x=0.05, size_y=0.1, size_z=0.03), 0.01, 2)
+    mesh = _prism()
     k, n = 1.5, 100
     t1, f1 = _elastic_history(mesh, 1, 1, n)
     for E_factor, rho_factor, time_scale, force_scale in ((k, 1, k ** -0.5, k ** 0.5),
@@ -188,9 +200,9 @@ def test_a_run_keeps_rows_not_states():
     """The recorder keeps each accepted step's response row, not its state (a state holds the
     run's arrays: keeping them all made the paper's L at 0.1 m/s grow to 12 GB and be killed for
     memory): while the run goes on, the states of the earlier steps are freed."""
-    mesh = build_mesh(make_specimen("prism", size_x=0.05, size_y=0.1, size_z=0.03), 0.01, 2)
+    mesh = _prism()
     problem = implicit.make_problem(mesh, ELASTIC, LoadHistory(1.0))
-    dt = 0.5 * 0.01 / implicit.p_wave_speed(ELASTIC)
+    dt = _wave_step(ELASTIC)
     seen, alive = [], []
 
     def observer(state, info):
