@@ -164,6 +164,8 @@ def test_stop_options_are_data(full):
     assert option(full.runs["yade/l15/v2.4/s1"], "--stop-dissipation") == "0.02"   # the end rule
     assert option(full.runs["yade/l15/v1/elastic/s1"], "--u-end") == "0.001"      # group
     assert option(full.runs["yade/small/l10/v2.4/dt0.8/s1"], "--u-end") == "0.0004"
+    assert option(full.runs["lattice_ref/l15/v0.00025/s1"], "--u-end") == "0.0012"    # block
+    assert option(full.runs["lattice_ref/l15/v0.1/s1"], "--u-end") == "0.002"
     for same_end in ("yade/small/l10/v2.4/dt0.8/s1", "yade/panel/l15/v0.00025/fit/s2",
                      "yade/panel/l30/v0.00025/scaling1.3/s1"):        # null: the option not passed
         assert option(full.runs[same_end], "--stop-dissipation") is None

@@ -99,7 +99,13 @@ groups:
   rate_series:                     # 1. Figs. 2, 5, 6
     runs:
       - {engine: yade, rate: *rates, seed: [1, 2, 3, 4, 5]}     # YADE < 0.01 m/s: mass-scaled (automatic)
-      - {engine: lattice_ref, rate: *rates, seed: [1, 2, 3]}    # lattice_ref < 0.01 m/s: static (automatic)
+      - {engine: lattice_ref, rate: [0.1, 0.35, 0.74, 1.0, 2.4], seed: [1, 2, 3]}
+      # lattice_ref < 0.01 m/s: static (automatic), to 1.2 mm, where YADE's quasi-static references
+      # end by the post-peak stop (15 mm, seeds 1-3: 1.11-1.3 mm). Beyond it the static solver on
+      # the nearly separated arm crawls (seed 1: peak 4.65 kN at 0.11 mm, 0.41 kN (8.8 %) at 1.1 mm;
+      # 1.20 mm after 53 min, 1.38 mm after 80 min, then 5 um in 10 min at up to 31 Newton
+      # iterations a step), long before its load falls below 5 % of the peak.
+      - {engine: lattice_ref, rate: [0.25e-3], seed: [1, 2, 3], options: {u-end: 1.2e-3}}
   parametric:                      # 2. section 3.2, Fig. 3; the reference is the rate series (same runs)
     runs:
       - {engine: yade, rate: *rates, seed: [1, 2, 3], variant: [reference, E x1.5, ft x1.5, Gt x1.5, rho x1.5]}
