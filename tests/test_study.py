@@ -259,7 +259,7 @@ def test_estimate_table(full):
 def test_cost_model_interpolates_its_measured_points():
     """The per-step cost and dt tables are met exactly at their points and log-log linearly
     between them (a power law through two points gives the geometric mean at the geometric mean)."""
-    for table in (cost.YADE_STEP_S, cost.YADE_DT_S):
+    for table in (cost.YADE_STEP_S, cost.YADE_DT_S, cost.LATTICE_STATIC_S_PER_M):
         for x, y in table.items():
             assert cost._loglog(table, x) == pytest.approx(y, rel=1e-12)
         (x0, y0), (x1, y1) = sorted(table.items())[:2]
@@ -288,6 +288,12 @@ def test_cost_model_scales_with_the_simulated_time_and_the_dt():
     elastic = cost.engine_cost_s("lattice_ref", base + ["--elastic"]) - lattice_fixed
     assert elastic == pytest.approx((own - lattice_fixed) * cost.LATTICE_ELASTIC_STEP_S_PER_PARTICLE
                                     / cost.LATTICE_STEP_S_PER_PARTICLE, rel=1e-12)
+    # a static lattice_ref run: in proportion to its travel, at the measured cost of its N
+    static = ["--specimen", "lspecimen", "--rate", "0.00025", "--lmin", "0.015", "--u-end", "0.0012"]
+    travel = cost.engine_cost_s("lattice_ref", static) - lattice_fixed
+    assert travel == pytest.approx(cost.LATTICE_STATIC_S_PER_M[2000] * 1.2e-3, rel=1e-6)
+    assert cost.engine_cost_s("lattice_ref", static[:-1] + ["0.0024"]) - lattice_fixed == \
+        pytest.approx(2 * travel, rel=1e-12)
 
 
 def test_yaml_numbers_are_floats(tmp_path):

@@ -11,11 +11,12 @@ panel's 3923 10.3 ms, 14868 85 ms), log-log interpolated; the step dt against l_
 YADE, the numba JIT, figures: 10 s) and the mesh (1.5 ms per particle). Quasi-static YADE runs
 at 0.01 m/s (mass scaling). lattice_ref: dynamic dt = 0.5 l_min / c_p (its rule min(0.5 l_min /
 c_p, t_el / 10); t_el / 10 is larger at these rates) at 1e-4 s per particle and step (0.2 s at
-15 mm, measured 0.196 s; 0.034 s at 30 mm), an elastic run at 1.1e-5 s; static about 650 s at
-15 mm to 2 mm, in proportion to N and to u_end / (2 mm x scale), at least half of it (measured:
-111 s at 30 mm to 2 mm, 90 s on the panel at 30 mm to 0.6 mm; the panel at 15 mm is much slower,
-about 45 min to 0.6 mm, so Winkler's calibration runs YADE, 4.2 min per evaluation). Runs with
-the post-peak stop usually end before u_end: the estimate is an upper bound for them.
+15 mm, measured 0.196 s; 0.034 s at 30 mm), an elastic run at 1.1e-5 s; static: seconds per
+metre of load-point travel against N, log-log interpolated (LATTICE_STATIC_S_PER_M; it grows
+faster than N: more facets crack, Newton takes more iterations, and the dynamic fallback takes
+small steps through the snaps; the panel at 15 mm took about 45 min to 0.6 mm, so Winkler's
+calibration runs YADE, 4.2 min per evaluation). Runs with the post-peak stop usually end before
+u_end: the estimate is an upper bound for them.
 """
 from __future__ import annotations
 
@@ -47,8 +48,11 @@ LATTICE_STEP_S_PER_PARTICLE = 1.0e-4
 # and step (measured at 15 mm: 133 s for 6362 steps at 0.1 m/s, 23 and 11 s at 1.0 and 2.4 m/s,
 # against 0.36 core hours estimated with the damage runs' figure, 2026-12-15)
 LATTICE_ELASTIC_STEP_S_PER_PARTICLE = 1.1e-5
-LATTICE_STATIC_S = 650.0                 # the paper's L at 15 mm (2047 particles) to 2 mm
-LATTICE_STATIC_MIN_FRACTION = 0.5
+# N -> s per m of travel, measured (2026-12-15): the small L at 10 mm (432) 40.5 s to 0.4 mm; the
+# panel at 30 mm (500) 49.7 and 67.1 s to 0.6 and 0.78 mm; the paper's L at 15 mm (2000), seeds 1
+# and 2, 2874 and 1354 s to 1.2 mm (seed 1 takes 400 dynamic steps through 4 snaps of the static path)
+LATTICE_STATIC_S_PER_M = {432: 40.5 / 0.4e-3, 500: 0.5 * (49.7 / 0.6e-3 + 67.1 / 0.78e-3),
+                          2000: 0.5 * (2874.0 + 1354.0) / 1.2e-3}
 LATTICE_START_S = 5.0
 # A results folder holds about 2.8 kB per particle (mesh, damage snapshots, response, figures,
 # crack.vtp; measured with the study's end rules: medians 2.74-3.01 kB per particle by rate over
@@ -137,8 +141,7 @@ def engine_cost_s(engine: str, args: list) -> float:
         step = _loglog(YADE_STEP_S, n["particles"])
         return YADE_START_S + start + t_run / dt * step
     if n["static"]:
-        travel = max(LATTICE_STATIC_MIN_FRACTION, n["u_end"] / (2e-3 * n["scale"]))
-        return LATTICE_START_S + start + LATTICE_STATIC_S * n["particles"] / 2047 * travel
+        return LATTICE_START_S + start + _loglog(LATTICE_STATIC_S_PER_M, n["particles"]) * n["u_end"]
     t_run = n["u_end"] / n["rate"] + 0.5 * n["ramp"]
     steps = t_run / _lattice_dt(n)
     per_step = LATTICE_ELASTIC_STEP_S_PER_PARTICLE if n["elastic"] else LATTICE_STEP_S_PER_PARTICLE
