@@ -49,10 +49,11 @@ LATTICE_STEP_S_PER_PARTICLE = 1.0e-4
 # against 0.36 core hours estimated with the damage runs' figure, 2026-12-15)
 LATTICE_ELASTIC_STEP_S_PER_PARTICLE = 1.1e-5
 # N -> s per m of travel, measured (2026-12-15): the small L at 10 mm (432) 40.5 s to 0.4 mm; the
-# panel at 30 mm (500) 49.7 and 67.1 s to 0.6 and 0.78 mm; the paper's L at 15 mm (2000), seeds 1
-# and 2, 2874 and 1354 s to 1.2 mm (seed 1 takes 400 dynamic steps through 4 snaps of the static path)
+# panel at 30 mm (500) 49.7 and 67.1 s to 0.6 and 0.78 mm; the paper's L at 15 mm (2000), seeds
+# 1-3, 2874, 1354 and 861 s to 1.2 mm (seed 1 takes 400 dynamic steps through 4 snaps of the
+# static path, seed 3 40 through 2)
 LATTICE_STATIC_S_PER_M = {432: 40.5 / 0.4e-3, 500: 0.5 * (49.7 / 0.6e-3 + 67.1 / 0.78e-3),
-                          2000: 0.5 * (2874.0 + 1354.0) / 1.2e-3}
+                          2000: (2874.0 + 1354.0 + 861.0) / 3 / 1.2e-3}
 LATTICE_START_S = 5.0
 # A results folder holds about 2.8 kB per particle (mesh, damage snapshots, response, figures,
 # crack.vtp; measured with the study's end rules: medians 2.74-3.01 kB per particle by rate over
