@@ -291,7 +291,7 @@ def test_cost_model_scales_with_the_simulated_time_and_the_dt():
     # a static lattice_ref run: in proportion to its travel, at the measured cost of its N
     static = ["--specimen", "lspecimen", "--rate", "0.00025", "--lmin", "0.015", "--u-end", "0.0012"]
     travel = cost.engine_cost_s("lattice_ref", static) - lattice_fixed
-    assert travel == pytest.approx(cost.LATTICE_STATIC_S_PER_M[2000] * 1.2e-3, rel=1e-6)
+    assert travel == pytest.approx(cost.LATTICE_STATIC_S_PER_M[2000] * 1.2e-3, rel=1e-12)
     assert cost.engine_cost_s("lattice_ref", static[:-1] + ["0.0024"]) - lattice_fixed == \
         pytest.approx(2 * travel, rel=1e-12)
 
