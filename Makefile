@@ -13,7 +13,7 @@ EXPERIMENTS ?=
 SNAKEMAKE := snakemake -s verification/Snakefile --cores $(CORES) --keep-going --rerun-incomplete
 VERIFY_CONFIG = $(if $(EXPERIMENTS),experiments=$(abspath $(EXPERIMENTS)))
 
-.PHONY: setup test run bench verify verify-quick verify-experiments clean
+.PHONY: setup test run bench verify verify-quick verify-interim verify-experiments clean
 
 # Idempotent and quiet when everything is present: only missing packages are installed.
 setup:
@@ -46,6 +46,12 @@ verify-quick: setup verify-experiments
 	$(SNAKEMAKE) --config study=verification/study-quick.yaml $(VERIFY_CONFIG)
 	$(PYTHON) -m pytest -m study $(PYTEST_ARGS)
 	@echo "report: results/verification-quick/report.md"
+
+# the report on the runs done so far (while make verify runs, or after it stopped), nothing run:
+# results/verification-interim/report.md (STUDY=verification/study-quick.yaml for the quick study)
+STUDY ?= verification/study.yaml
+verify-interim: setup verify-experiments
+	$(PYTHON) -m verification.outputs interim --study $(STUDY) $(if $(EXPERIMENTS),--experiments $(abspath $(EXPERIMENTS)))
 
 clean:
 	rm -rf .pytest_cache build

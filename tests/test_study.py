@@ -335,3 +335,18 @@ def test_command_line(capsys, tmp_path):
     assert st.main(["--check-experiments", str(bad)]) == 2
     err = capsys.readouterr().err
     assert "column 'peak_force_N' is missing" in err and len(err.strip().splitlines()) == 1
+
+
+def test_interim_report_with_nothing_done_writes_nothing(tmp_path, capsys):
+    from verification import outputs as outs
+    study = tmp_path / "s.yaml"
+    study.write_text(f"inherit: {QUICK}\npaths: {{runs: {tmp_path / 'runs'}, "
+                     f"report: {tmp_path / 'report'}}}\n")
+    plan = st.load_plan(str(study))
+    assert outs.interim(plan, str(tmp_path / "interim")) == 0
+    assert outs.main(["interim", "--study", str(study)]) == 1      # default --out: <report>-interim
+    assert f"none of the {len(plan.runs)} runs" in capsys.readouterr().err
+    assert sorted(os.listdir(tmp_path)) == ["s.yaml"]
+    with pytest.raises(SystemExit):
+        outs.main(["peaks", "--study", str(study)])                # only interim has a default --out
+    assert "peaks needs --out" in capsys.readouterr().err

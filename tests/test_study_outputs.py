@@ -2,6 +2,7 @@
 study). Every planned table and figure exists; every finding was evaluated (a NOT COMPARABLE only
 for lack of experimental data, never for lack of runs); the numbers in report.md equal those
 recomputed here, independently, from the results folders."""
+import dataclasses
 import json
 import os
 
@@ -11,6 +12,7 @@ import pytest
 
 from verification import outputs as outs
 from verification import study as st
+from verification import study_report
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 pytestmark = pytest.mark.study
@@ -190,3 +192,51 @@ def test_winkler_crack_origin_is_recomputed_from_the_damage_snapshots(plan, repo
     row = winkler[(winkler["measure"] == "crack_origin_corner_m")
                   & winkler["case"].str.startswith("prediction")]
     assert row["model_mean"].iloc[0] == g4(np.mean(corner))
+
+
+def _not_done(plan, hide, where):
+    """``plan`` with the runs ``hide`` not done yet (their folders in an empty place)."""
+    return dataclasses.replace(plan, runs={
+        i: dataclasses.replace(r, folder=os.path.join(where, "not-done", i)) if i in hide else r
+        for i, r in plan.runs.items()})
+
+
+def test_interim_report_covers_the_runs_done_and_names_the_rest(plan, tmp_path):
+    hide = {i for i, r in plan.runs.items() if r.engine == "lattice_ref"} | set(plan.groups["ramp"])
+    partial = _not_done(plan, hide, str(tmp_path))
+    full_report = _path(plan, outs.report_path(plan))
+    before = os.path.getmtime(full_report)
+    out = tmp_path / "interim"
+    assert outs.interim(partial, str(out)) == len(plan.runs) - len(hide)
+    report = (out / "report.md").read_text(encoding="utf-8")
+    assert report.splitlines()[0].endswith("(interim)") and study_report.INTERIM_NOTE in report
+    for o in outs.planned(partial).values():
+        assert (out / os.path.relpath(o.path(plan.paths["report"]), plan.paths["report"])).exists()
+    total = pd.read_csv(out / "tables" / "summary.csv").iloc[-1]
+    assert total["missing"] == len(hide)
+    assert total["done"] == len(plan.runs) - len(hide) + len(plan.calibrations)
+    measured = set(pd.read_csv(out / "tables" / "measures.csv")["folder"])
+    assert measured == {r.folder for i, r in plan.runs.items() if i not in hide}
+    findings = pd.read_csv(out / "tables" / "findings.csv", keep_default_na=False)
+    lattice = findings[findings["engine"] == "lattice_ref"]      # planned, none done: still listed
+    assert not lattice.empty and (lattice["status"] == "NOT COMPARABLE").all()
+    assert "runs" in set(lattice["missing"])
+    assert set(lattice["missing"]) <= {"runs", "not planned", "experimental data"}
+    no_data = lattice[lattice["missing"] == "experimental data"]       # Ozbolt's: not available
+    assert no_data["evidence"].str.contains("also missing runs").all()
+    assert not (tmp_path / "interim.tmp").exists()
+    assert os.path.getmtime(full_report) == before             # make verify's outputs untouched
+
+
+def test_interim_report_on_every_run_has_the_full_reports_tables(plan, tmp_path):
+    out = tmp_path / "interim"
+    out.mkdir()
+    (out / "stale.csv").write_text("an older interim report's file\n")
+    assert outs.interim(plan, str(out)) == len(plan.runs)
+    assert not (out / "stale.csv").exists() and not (tmp_path / "interim.old").exists()
+    tables = {n: o.path(plan.paths["report"]) for n, o in outs.planned(plan).items()
+              if o.kind == "table"}
+    for name, path in {**tables, "measures": outs.measures_path(plan)}.items():
+        interim = pd.read_csv(out / os.path.relpath(path, plan.paths["report"]))
+        pd.testing.assert_frame_equal(interim, pd.read_csv(_path(plan, path)), check_exact=True,
+                                      obj=name)

@@ -45,6 +45,15 @@ def _save(fig, path):
     plt.close(fig)
 
 
+def nothing_to_show(path: str, why: str) -> None:
+    """A figure that says why it has no data (no such run done yet: an interim report)."""
+    fig, ax = plt.subplots(figsize=(6, 2))
+    ax.text(0.5, 0.5, why, ha="center", va="center")
+    ax.set_axis_off()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+
+
 def _panels(n: int, rows: int = 1, size=(3.6, 3.2)):
     fig, axes = plt.subplots(rows, max(n, 1), figsize=(size[0] * max(n, 1), size[1] * rows),
                              squeeze=False)

@@ -571,12 +571,15 @@ def check_all(table: pd.DataFrame, experiments: pd.DataFrame | None = None,
     reading, quote (fragments joined by " [...] "), section. ``experiments``:
     verification.experiments.read_experiments() by default. ``planned``: the (engine, group)
     pairs the study planned (verification.study); a finding none of whose groups the study
-    planned with an engine is NOT COMPARABLE, NOT_PLANNED, for it (not a lack of runs)."""
+    planned with an engine is NOT COMPARABLE, NOT_PLANNED, for it (not a lack of runs); every
+    planned engine has its rows, also one with no run done yet (an interim report)."""
     study = Study(table, read_experiments() if experiments is None else experiments)
     planned = None if planned is None else set(planned)
+    engines = study.engines if planned is None else sorted({e for e, _ in planned}
+                                                           | set(study.engines))
     rows = []
     for finding in FINDINGS:
-        for engine in study.engines:
+        for engine in engines:
             if planned is not None and not any((engine, g) in planned for g in finding.groups):
                 status, evidence = NOT_COMPARABLE, (f"{NOT_PLANNED}: the study has no {engine} runs "
                                                     f"in {' or '.join(finding.groups)}")

@@ -4,8 +4,10 @@ tables (CSV), the figures (PNG) and report.md, from the runs' results folders.
     python3 -m verification.outputs NAME --study FILE --out PATH [--experiments CSV]
 
 NAME is ``measures`` (every run's measures: verification.measures.measures_table over the runs
-table of verification.study), a table or figure of OUTPUTS, or ``report``. Tables and figures read
-the measures CSV (``<report>/tables/measures.csv``) and, where they need curves or meshes, the
+table of verification.study), a table or figure of OUTPUTS, ``report``, or ``interim``: the
+measures, every planned table and figure and report.md at once, on the runs done so far (make
+verify-interim: what a study that has not finished shows, while it runs or after it stopped;
+nothing is run, and Snakemake's outputs are not touched). Tables and figures read the measures CSV (``<report>/tables/measures.csv``) and, where they need curves or meshes, the
 results folders it names. ``planned(plan)`` lists the outputs a study plans: those whose groups
 it has (the remedy table only with the remedy group enabled).
 
@@ -20,6 +22,7 @@ import dataclasses
 import json
 import math
 import os
+import shutil
 import sys
 
 import pandas as pd
@@ -142,7 +145,10 @@ class Context:
         return read_winkler()["curve"]
 
     def table(self, name: str) -> pd.DataFrame:
-        return pd.read_csv(OUTPUTS[name].path(self.report))
+        try:
+            return pd.read_csv(OUTPUTS[name].path(self.report))
+        except pd.errors.EmptyDataError:      # a table with no row and no column: no run for it
+            return pd.DataFrame()
 
     def calibration(self, name: str) -> dict | None:
         cal = self.plan.calibrations.get(name)
@@ -162,10 +168,14 @@ def _bool(v):
 # ---------------------------------------------------------------------------------------------
 # Tables
 
-def measures(plan: st.Plan) -> pd.DataFrame:
-    """The runs table with every run's measures (one row per run and group)."""
+def measures(plan: st.Plan, done_only: bool = False) -> pd.DataFrame:
+    """The runs table with every run's measures (one row per run and group); ``done_only``: of
+    the runs done (run_tables.is_done) only."""
     from .measures import measures_table
-    return measures_table(st.runs_table(plan))
+    runs = st.runs_table(plan)
+    if done_only:
+        runs = runs[runs["folder"].map(rt.is_done)].reset_index(drop=True)
+    return measures_table(runs)
 
 
 def table(name: str, ctx: Context) -> pd.DataFrame:
@@ -230,16 +240,17 @@ def figure(name: str, ctx: Context, path: str) -> None:
     elif name == "crosscheck_curves":
         from .report import plot_engine_pairs
         pairs = ctx.table("crosscheck")
+        if pairs.empty:
+            fg.nothing_to_show(path, "no cross-check pair of runs done")
+            return
         plot_engine_pairs(path, pairs[pairs["compared_on"] == "time"])
     elif name == "scaling_check_curves":
         fg.scaling_check(rt.scaling_pairs(ctx), path)
     elif name == "calibration_fit":
-        import matplotlib.pyplot as plt
         fits = [(n, ctx.calibration(n)) for n in ctx.plan.calibrations]
         fits = [(n, f) for n, f in fits if f is not None]
         if not fits:
-            fig = plt.figure()
-            fig.savefig(path)
+            fg.nothing_to_show(path, "no calibration done")
             return
         name_, fit = fits[0]
         fg.calibration_fit(pd.DataFrame(fit["evaluations"]), ctx.winkler_curve(), fit, path)
@@ -250,16 +261,81 @@ def figure(name: str, ctx: Context, path: str) -> None:
 
 
 # ---------------------------------------------------------------------------------------------
+# The interim report
+
+def in_order(outs: dict) -> list:
+    """The names of ``outs`` with every output after those it reads (Output.needs)."""
+    order = []
+
+    def visit(name):
+        if name not in order:
+            for need in outs[name].needs:
+                visit(need)
+            order.append(name)
+    for name in outs:
+        visit(name)
+    return order
+
+
+def interim(plan: st.Plan, out_dir: str, experiments_csv: str | None = None) -> int:
+    """The report of ``plan`` on its runs done so far, in ``out_dir`` (tables/, figures/,
+    report.md, as the full report's folder; built in a temporary sibling, then put in place
+    whole). Returns the number of runs it covers (0: nothing done, nothing written)."""
+    done = sum(rt.is_done(r.folder) for r in plan.runs.values())
+    if done == 0:
+        return 0
+    tmp = out_dir.rstrip("/") + ".tmp"
+    shutil.rmtree(tmp, ignore_errors=True)
+    plan = dataclasses.replace(plan, paths={**plan.paths, "report": tmp})
+    outs = planned(plan)
+    try:
+        for folder in ("tables", "figures"):
+            os.makedirs(os.path.join(tmp, folder))
+        measures(plan, done_only=True).to_csv(measures_path(plan), index=False)
+        ctx = Context(plan, experiments_csv)
+        for name in in_order(outs):
+            if outs[name].kind == "table":
+                table(name, ctx).to_csv(outs[name].path(tmp), index=False)
+            else:
+                figure(name, ctx, outs[name].path(tmp))
+        study_report.report(ctx, outs, report_path(plan), interim=True)
+    except BaseException:
+        shutil.rmtree(tmp, ignore_errors=True)
+        raise
+    if os.path.exists(out_dir):
+        old = out_dir.rstrip("/") + ".old"
+        shutil.rmtree(old, ignore_errors=True)
+        os.replace(out_dir, old)
+        os.replace(tmp, out_dir)
+        shutil.rmtree(old)
+    else:
+        os.replace(tmp, out_dir)
+    return done
+
 
 def main(argv=None) -> int:
     p = argparse.ArgumentParser(prog=PROG, allow_abbrev=False)
-    p.add_argument("name", help="measures, report, or a table or figure of OUTPUTS")
+    p.add_argument("name", help="measures, report, interim, or a table or figure of OUTPUTS")
     p.add_argument("--study", default=st.STUDY_YAML)
-    p.add_argument("--out", required=True)
+    p.add_argument("--out", help="the output's path (interim: a folder, default <the study's "
+                   "report folder>-interim)")
     p.add_argument("--experiments", help="a user's experiments CSV merged into the project's")
     args = p.parse_args(argv)
     plan = st.load_plan(args.study)
+    if args.name == "interim" and args.out is None:
+        args.out = plan.paths["report"].rstrip("/") + "-interim"
+    if args.out is None:
+        p.error(f"{args.name} needs --out")
     os.makedirs(os.path.dirname(os.path.abspath(args.out)), exist_ok=True)
+    if args.name == "interim":
+        done = interim(plan, args.out, args.experiments)
+        if not done:
+            print(f"{PROG}: interim: none of the {len(plan.runs)} runs of {args.study} is done "
+                  "yet; nothing written", file=sys.stderr)
+            return 1
+        print(f"{PROG}: interim report on {done} of {len(plan.runs)} runs -> "
+              f"{os.path.join(args.out, 'report.md')}")
+        return 0
     ctx = Context(plan, args.experiments)
     tmp = args.out + ".tmp"
     if args.name == "measures":

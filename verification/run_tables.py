@@ -36,6 +36,12 @@ def _run_json(folder: str) -> dict:
         return {}
 
 
+def is_done(folder: str) -> bool:
+    """A run is done when its results folder holds run.json (the engines write their folder
+    whole or not at all; a run stopped early is done, marked "complete": false)."""
+    return os.path.exists(os.path.join(folder, "run.json"))
+
+
 def _folder_bytes(folder: str) -> int:
     total = 0
     for here, _, files in os.walk(folder):
@@ -53,7 +59,7 @@ def summary_table(plan: st.Plan) -> pd.DataFrame:
     rows = []
 
     def row(name, runs):
-        done = [r for r in runs if os.path.exists(os.path.join(r.folder, "run.json"))]
+        done = [r for r in runs if is_done(r.folder)]
         infos = {r.id: _run_json(r.folder) for r in done}
         incomplete = [r for r in done if infos[r.id].get("complete") is False]
         measured = []

@@ -58,16 +58,27 @@ def winkler_statements(winkler: pd.DataFrame) -> list[str]:
     return lines
 
 
-def report(ctx: Context, outs: dict, path: str) -> None:
+INTERIM_NOTE = ("**Interim report** (`make verify-interim`): built on the runs done so far, "
+                "without running anything. Every table, figure and finding covers only these runs "
+                "(a finding that lacks runs says so); the runs still missing are counted below. "
+                "The report of the whole study is `make verify`'s.")
+
+
+def report(ctx: Context, outs: dict, path: str, interim: bool = False) -> None:
     """report.md at ``path``: summary, findings, every table (Markdown, with its CSV) and figure of
-    ``outs`` (the study's planned outputs, verification.outputs.planned; the tables written)."""
+    ``outs`` (the study's planned outputs, verification.outputs.planned; the tables written);
+    ``interim``: on the runs done so far (verification.outputs.interim), said at the top."""
     plan, report_dir = ctx.plan, ctx.report
     t = {n: ctx.table(n) for n, o in outs.items() if o.kind == "table"}
     s = t["summary"]
     total = s.iloc[-1]
-    lines = [f"# Verification report: {plan.study.get('title', plan.study.get('study'))}", "",
+    by = ("`make verify-interim` (verification.outputs interim)" if interim
+          else "`make verify` (verification/Snakefile)")
+    lines = [f"# Verification report: {plan.study.get('title', plan.study.get('study'))}"
+             f"{' (interim)' if interim else ''}", "",
              f"Study file `{plan.study['file']}`; runs in `{plan.paths['runs']}`; written "
-             f"{time.strftime('%Y-%m-%d %H:%M:%S')} by `make verify` (verification/Snakefile).", "",
+             f"{time.strftime('%Y-%m-%d %H:%M:%S')} by {by}.", "",
+             *([INTERIM_NOTE, ""] if interim else []),
              "## Summary", "",
              f"Runs planned {int(total['planned'])}, done {int(total['done'])}, incomplete "
              f"{int(total['incomplete'])} (kept, marked \"complete\": false), missing "
