@@ -38,7 +38,9 @@ verify-experiments:
 	@$(if $(EXPERIMENTS),$(PYTHON) -m verification.study --check-experiments $(EXPERIMENTS) || exit 2,:)
 
 verify: setup verify-experiments
-	$(SNAKEMAKE) $(if $(VERIFY_CONFIG),--config $(VERIFY_CONFIG))
+	$(SNAKEMAKE) $(if $(VERIFY_CONFIG),--config $(VERIFY_CONFIG)) || { status=$$?; echo "make verify: \
+	the study did not finish (Snakemake exit $$status; finished runs are kept and reused by the next \
+	make verify); make verify-interim reports on the runs done so far" >&2; exit $$status; }
 	@echo "report: results/verification/report.md"
 
 # the reduced study (under 15 minutes from nothing), then the checks of its outputs (pytest -m study)

@@ -208,3 +208,12 @@ def test_make_verify_refuses_a_malformed_experiments_file(tmp_path, content, mes
     assert proc.returncode == 2, proc.stdout + proc.stderr
     assert message in proc.stderr and str(bad) in proc.stderr
     assert "Building DAG" not in proc.stdout + proc.stderr        # nothing planned, nothing run
+
+
+def test_make_verify_that_does_not_finish_points_to_the_interim_report():
+    proc = subprocess.run(["make", "-s", "-C", ROOT, "verify", "SNAKEMAKE=sh -c 'exit 7'"],
+                          capture_output=True, text=True, timeout=120)
+    assert proc.returncode != 0, proc.stdout + proc.stderr
+    assert "the study did not finish (Snakemake exit 7" in proc.stderr
+    assert "make verify-interim reports on the runs done so far" in proc.stderr
+    assert "report: results/verification/report.md" not in proc.stdout
