@@ -333,8 +333,10 @@ def main(argv=None) -> int:
             print(f"{PROG}: interim: none of the {len(plan.runs)} runs of {args.study} is done "
                   "yet; nothing written", file=sys.stderr)
             return 1
-        print(f"{PROG}: interim report on {done} of {len(plan.runs)} runs -> "
-              f"{os.path.join(args.out, 'report.md')}")
+        fit = Context(plan).calibration
+        calibrated = sum(fit(name) is not None for name in plan.calibrations)
+        print(f"{PROG}: interim report on {done} of {len(plan.runs)} runs and {calibrated} of "
+              f"{len(plan.calibrations)} calibrations -> {os.path.join(args.out, 'report.md')}")
         return 0
     ctx = Context(plan, args.experiments)
     tmp = args.out + ".tmp"
