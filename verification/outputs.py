@@ -7,8 +7,9 @@ NAME is ``measures`` (every run's measures: verification.measures.measures_table
 table of verification.study), a table or figure of OUTPUTS, ``report``, or ``interim``: the
 measures, every planned table and figure and report.md at once, on the runs done so far (make
 verify-interim: what a study that has not finished shows, while it runs or after it stopped;
-nothing is run, and Snakemake's outputs are not touched). Tables and figures read the measures CSV (``<report>/tables/measures.csv``) and, where they need curves or meshes, the
-results folders it names. ``planned(plan)`` lists the outputs a study plans: those whose groups
+nothing is run, and Snakemake's outputs are not touched). Tables and figures read the measures
+CSV (``<report>/tables/measures.csv``) and, where they need curves or meshes, the results folders
+it names. ``planned(plan)`` lists the outputs a study plans: those whose groups
 it has (the remedy table only with the remedy group enabled).
 
 This module is the catalogue (OUTPUTS), what the outputs read (Context) and the dispatch; the
