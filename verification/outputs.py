@@ -261,6 +261,14 @@ def figure(name: str, ctx: Context, path: str) -> None:
         raise KeyError(name)
 
 
+def write(name: str, ctx: Context, path: str) -> None:
+    """The table (CSV) or figure (PNG) ``name`` of OUTPUTS at ``path``."""
+    if OUTPUTS[name].kind == "table":
+        table(name, ctx).to_csv(path, index=False)
+    else:
+        figure(name, ctx, path)
+
+
 # ---------------------------------------------------------------------------------------------
 # The interim report
 
@@ -295,10 +303,7 @@ def interim(plan: st.Plan, out_dir: str, experiments_csv: str | None = None) -> 
         measures(plan, done_only=True).to_csv(measures_path(plan), index=False)
         ctx = Context(plan, experiments_csv)
         for name in in_order(outs):
-            if outs[name].kind == "table":
-                table(name, ctx).to_csv(outs[name].path(tmp), index=False)
-            else:
-                figure(name, ctx, outs[name].path(tmp))
+            write(name, ctx, outs[name].path(tmp))
         study_report.report(ctx, outs, report_path(plan), interim=True)
     except BaseException:
         shutil.rmtree(tmp, ignore_errors=True)
@@ -345,11 +350,10 @@ def main(argv=None) -> int:
         measures(plan).to_csv(tmp, index=False)
     elif args.name == "report":
         study_report.report(ctx, planned(plan), tmp)
-    elif args.name in OUTPUTS and OUTPUTS[args.name].kind == "table":
-        table(args.name, ctx).to_csv(tmp, index=False)
     elif args.name in OUTPUTS:
-        tmp = args.out[:-4] + ".tmp.png"
-        figure(args.name, ctx, tmp)
+        if OUTPUTS[args.name].kind == "figure":
+            tmp = args.out[:-4] + ".tmp.png"
+        write(args.name, ctx, tmp)
     else:
         print(f"{PROG}: error: unknown output {args.name!r} (valid: measures, report, "
               f"{', '.join(OUTPUTS)})", file=sys.stderr)

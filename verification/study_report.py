@@ -64,6 +64,17 @@ INTERIM_NOTE = ("**Interim report** (`make verify-interim`): built on the runs d
                 "The report of the whole study is `make verify`'s.")
 
 
+def _heading(plan, interim: bool) -> list[str]:
+    """The title, what wrote the report and when, and the interim note."""
+    by = ("`make verify-interim` (verification.outputs interim)" if interim
+          else "`make verify` (verification/Snakefile)")
+    return [f"# Verification report: {plan.study.get('title', plan.study.get('study'))}"
+            f"{' (interim)' if interim else ''}", "",
+            f"Study file `{plan.study['file']}`; runs in `{plan.paths['runs']}`; written "
+            f"{time.strftime('%Y-%m-%d %H:%M:%S')} by {by}.", "",
+            *([INTERIM_NOTE, ""] if interim else [])]
+
+
 def report(ctx: Context, outs: dict, path: str, interim: bool = False) -> None:
     """report.md at ``path``: summary, findings, every table (Markdown, with its CSV) and figure of
     ``outs`` (the study's planned outputs, verification.outputs.planned; the tables written);
@@ -72,14 +83,7 @@ def report(ctx: Context, outs: dict, path: str, interim: bool = False) -> None:
     t = {n: ctx.table(n) for n, o in outs.items() if o.kind == "table"}
     s = t["summary"]
     total = s.iloc[-1]
-    by = ("`make verify-interim` (verification.outputs interim)" if interim
-          else "`make verify` (verification/Snakefile)")
-    lines = [f"# Verification report: {plan.study.get('title', plan.study.get('study'))}"
-             f"{' (interim)' if interim else ''}", "",
-             f"Study file `{plan.study['file']}`; runs in `{plan.paths['runs']}`; written "
-             f"{time.strftime('%Y-%m-%d %H:%M:%S')} by {by}.", "",
-             *([INTERIM_NOTE, ""] if interim else []),
-             "## Summary", "",
+    lines = [*_heading(plan, interim), "## Summary", "",
              f"Runs planned {int(total['planned'])}, done {int(total['done'])}, incomplete "
              f"{int(total['incomplete'])} (kept, marked \"complete\": false), missing "
              f"{int(total['missing'])}; the jobs ran {total['job_wall_s'] / 3600:.2f} h in all, one "
