@@ -11,9 +11,10 @@ OUT ?= results/lspecimen_$(shell date +%Y%m%d-%H%M%S)
 CORES ?= $(shell nproc)
 EXPERIMENTS ?=
 SNAKEMAKE := snakemake -s verification/Snakefile --cores $(CORES) --keep-going --rerun-incomplete
+SNAKEMAKE_LOCKS := .snakemake/locks
 VERIFY_CONFIG = $(if $(EXPERIMENTS),experiments=$(abspath $(EXPERIMENTS)))
 
-.PHONY: setup test run bench verify verify-quick verify-interim verify-experiments clean
+.PHONY: setup test run bench verify verify-quick verify-interim verify-unlock verify-experiments clean
 
 # Idempotent and quiet when everything is present: only missing packages are installed.
 setup:
@@ -40,7 +41,10 @@ verify-experiments:
 verify: setup verify-experiments
 	$(SNAKEMAKE) $(if $(VERIFY_CONFIG),--config $(VERIFY_CONFIG)) || { status=$$?; echo "make verify: \
 	the study did not finish (Snakemake exit $$status; finished runs are kept and reused by the next \
-	make verify); make verify-interim reports on the runs done so far" >&2; exit $$status; }
+	make verify); make verify-interim reports on the runs done so far" >&2; \
+	if [ -n "$$(ls -A $(SNAKEMAKE_LOCKS) 2>/dev/null)" ]; then echo "make verify: Snakemake's lock \
+	is held ($(SNAKEMAKE_LOCKS)): another make verify is running here, or a killed one left it; \
+	when none runs, make verify-unlock removes it" >&2; fi; exit $$status; }
 	@echo "report: results/verification/report.md"
 
 # the reduced study (under 15 minutes from nothing), then the checks of its outputs (pytest -m study)
@@ -54,6 +58,10 @@ verify-quick: setup verify-experiments
 STUDY ?= verification/study.yaml
 verify-interim: setup verify-experiments
 	$(PYTHON) -m verification.outputs interim --study $(STUDY) $(if $(EXPERIMENTS),--experiments $(abspath $(EXPERIMENTS)))
+
+# removes the lock a killed Snakemake (kill -9, power loss) left, which stops every later make verify
+verify-unlock: setup
+	$(SNAKEMAKE) --unlock $(if $(VERIFY_CONFIG),--config $(VERIFY_CONFIG))
 
 clean:
 	rm -rf .pytest_cache build

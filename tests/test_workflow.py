@@ -1,14 +1,17 @@
 """The workflow (verification/Snakefile, runner, profiles, Makefile targets) without the real
 simulations: the SLURM profile's dry run plans the full study, the quick study's dry run, a
 finished run is reused and a changed parameter reruns only its runs (a fake engine), the
-runner's exit-status rules, and make verify refusing a malformed EXPERIMENTS file."""
+runner's exit-status rules, make verify refusing a malformed EXPERIMENTS file, and the lock a
+killed make verify leaves (named, removed by make verify-unlock)."""
 import json
 import os
 import re
 import shutil
+import signal
 import subprocess
 import sys
 import textwrap
+import time
 
 import pytest
 
@@ -217,3 +220,49 @@ def test_make_verify_that_does_not_finish_points_to_the_interim_report():
     assert "the study did not finish (Snakemake exit 7" in proc.stderr
     assert "make verify-interim reports on the runs done so far" in proc.stderr
     assert "report: results/verification/report.md" not in proc.stdout
+
+
+SLOW_FAKE_ENGINE = FAKE_ENGINE.replace("os.makedirs(out)", """import time
+while os.path.exists(os.path.join(os.path.dirname(__file__), "hold")):
+    time.sleep(0.2)
+os.makedirs(out)""")
+
+
+@needs_snakemake
+def test_a_killed_make_verify_leaves_a_lock_that_is_named_and_make_verify_unlock_removes(tmp_path):
+    engine = tmp_path / "fake_engine.py"
+    engine.write_text(SLOW_FAKE_ENGINE)
+    (tmp_path / "hold").write_text("")                 # the fake engine waits while this exists
+    study = tmp_path / "study.yaml"
+    study.write_text(FAKE_STUDY.format(root=tmp_path, engine=engine, factor=1.5))
+    targets = [r.folder for r in st.load_plan(str(study)).runs.values()]
+    locks = tmp_path / ".snakemake" / "locks"
+    snakemake = " ".join([SNAKEMAKE, "-s", SNAKEFILE, "--cores", "1", "--directory", str(tmp_path),
+                          *targets])
+    make = ["make", "-s", "-C", ROOT, f"SNAKEMAKE={snakemake}", f"SNAKEMAKE_LOCKS={locks}",
+            f"VERIFY_CONFIG=study={study}"]
+    env = {**os.environ, "PYTHONPATH": ROOT}
+    killed = subprocess.Popen(make + ["verify"], env=env, start_new_session=True,
+                              stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    try:
+        for _ in range(600):                           # until Snakemake holds its lock
+            if locks.is_dir() and any(locks.iterdir()):
+                break
+            time.sleep(0.1)
+        assert any(locks.iterdir()), "Snakemake took no lock"
+    finally:
+        os.killpg(killed.pid, signal.SIGKILL)          # as a power loss: nothing cleans up
+        killed.wait()
+    (tmp_path / "hold").unlink()
+    locked = subprocess.run(make + ["verify"], env=env, capture_output=True, text=True, timeout=300)
+    assert locked.returncode != 0
+    assert "cannot be locked" in locked.stdout + locked.stderr
+    assert f"Snakemake's lock is held ({locks})" in locked.stderr
+    assert "make verify-unlock removes it" in locked.stderr
+    unlock = subprocess.run(make + ["verify-unlock"], env=env, capture_output=True, text=True,
+                            timeout=300)
+    assert unlock.returncode == 0, unlock.stdout + unlock.stderr
+    again = subprocess.run(make + ["verify"], env=env, capture_output=True, text=True, timeout=300)
+    assert again.returncode == 0, again.stdout + again.stderr
+    assert all(os.path.exists(os.path.join(t, "run.json")) for t in targets)
+    assert "lock" not in again.stderr.lower()
