@@ -1,7 +1,8 @@
-"""Checks of the quick study's outputs (make verify-quick runs the workflow, then these: pytest -m
-study). Every planned table and figure exists; every finding was evaluated (a NOT COMPARABLE only
-for lack of experimental data, never for lack of runs); the numbers in report.md equal those
-recomputed here, independently, from the results folders."""
+"""Checks of a study's outputs: the quick study's (make verify-quick runs the workflow, then these:
+pytest -m study), or another's once make verify has built it (VERIFY_STUDY=verification/study.yaml
+pytest -m study). Every planned table and figure exists; every finding was evaluated (a NOT
+COMPARABLE only for lack of experimental data or of planned runs, never for lack of runs done);
+the numbers in report.md equal those recomputed here, independently, from the results folders."""
 import dataclasses
 import json
 import os
@@ -22,7 +23,7 @@ pytestmark = pytest.mark.study
 def plan():
     here = os.getcwd()
     os.chdir(ROOT)                       # the study's paths are relative to the project's root
-    yield st.load_plan(st.QUICK_YAML)
+    yield st.load_plan(os.environ.get("VERIFY_STUDY", st.QUICK_YAML))
     os.chdir(here)
 
 
@@ -30,7 +31,7 @@ def plan():
 def report(plan):
     path = os.path.join(ROOT, outs.report_path(plan))
     if not os.path.exists(path):
-        pytest.fail(f"{path} is missing: run `make verify-quick` first")
+        pytest.fail(f"{path} is missing: run `make verify-quick` (or make verify) first")
     return open(path, encoding="utf-8").read()
 
 
@@ -103,7 +104,7 @@ def _peak(folder: str) -> tuple[float, float]:
 
 def test_peak_per_rate_and_engine_equals_the_response(plan, report):
     table = md_table(report, "### " + outs.OUTPUTS["peaks"].title)
-    checked = 0
+    checked = set()
     for _, row in table.iterrows():
         engine, rate = row["engine"], float(row["rate_m_s"])
         runs = [r for r in (plan.runs[i] for i in plan.groups["rate_series"])
@@ -112,8 +113,9 @@ def test_peak_per_rate_and_engine_equals_the_response(plan, report):
         assert row["peak_N_mean"] == g4(np.mean([p for p, _ in peaks])), (engine, rate)
         assert row["disp_at_peak_m_mean"] == g4(np.mean([u for _, u in peaks])), (engine, rate)
         assert int(row["peak_N_n"]) == len(runs)
-        checked += 1
-    assert checked == 8
+        checked.add((engine, rate))
+    series = {(r.engine, r.tags["rate_m_s"]) for r in (plan.runs[i] for i in plan.groups["rate_series"])}
+    assert len(checked) == len(table) == len(series)          # every engine and rate, once
 
 
 def test_a_sensitivity_value_equals_the_responses(plan, report):
@@ -123,10 +125,13 @@ def test_a_sensitivity_value_equals_the_responses(plan, report):
                     & (table["engine"] == "yade")].iloc[0]
         runs = [plan.runs[i] for i in plan.groups["parametric"]
                 if plan.runs[i].engine == "yade" and plan.runs[i].tags["rate_m_s"] == rate]
-        ref = [r for r in runs if r.tags["variant"] == "reference"][0]
-        var = [r for r in runs if r.tags["parameter"] == parameter][0]
-        change = 100 * (_peak(_path(plan, var.folder))[0] / _peak(_path(plan, ref.folder))[0] - 1)
-        assert row["change_pct_mean"] == g4(change), (parameter, rate)
+        ref = {r.tags["seed"]: r for r in runs if r.tags["variant"] == "reference"}
+        var = {r.tags["seed"]: r for r in runs if r.tags["parameter"] == parameter}
+        assert var and set(var) <= set(ref), (parameter, rate)
+        change = [100 * (_peak(_path(plan, var[s].folder))[0] / _peak(_path(plan, ref[s].folder))[0] - 1)
+                  for s in sorted(var)]                 # each seed against its own reference
+        assert row["change_pct_mean"] == g4(np.mean(change)), (parameter, rate)
+        assert int(row["change_pct_n"]) == len(change)
 
 
 def test_winkler_fitted_values_equal_the_calibration(plan, report):
