@@ -249,7 +249,7 @@ def test_a_killed_make_verify_leaves_a_lock_that_is_named_and_make_verify_unlock
             if locks.is_dir() and any(locks.iterdir()):
                 break
             time.sleep(0.1)
-        assert any(locks.iterdir()), "Snakemake took no lock"
+        assert locks.is_dir() and any(locks.iterdir()), "Snakemake took no lock"
     finally:
         os.killpg(killed.pid, signal.SIGKILL)          # as a power loss: nothing cleans up
         killed.wait()
