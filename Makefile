@@ -37,11 +37,11 @@ setup:
 	  $$SUDO apt-get update -qq && DEBIAN_FRONTEND=noninteractive $$SUDO apt-get install -y -qq $$missing >/dev/null; \
 	fi
 
-# the test suite on every core (pytest-xdist; a test file stays on one worker, so that the module
-# fixtures a file shares are built once): TEST_WORKERS=1 runs it in one process
+# the test suite on every core (pytest-xdist; the tests sharing a module fixture stay on one
+# worker, so that it is built once, tests/conftest.py): TEST_WORKERS=1 runs it in one process
 TEST_WORKERS ?= $(CORES)
 test: setup
-	$(PYTHON) -m pytest $(if $(filter-out 1,$(TEST_WORKERS)),-n $(TEST_WORKERS) --dist loadfile) $(PYTEST_ARGS)
+	$(PYTHON) -m pytest $(if $(filter-out 1,$(TEST_WORKERS)),-n $(TEST_WORKERS) --dist loadgroup) $(PYTEST_ARGS)
 
 run: setup
 	$(PYTHON) yade_scripts/lspecimen.py --out $(OUT)

@@ -359,14 +359,21 @@ def test_option_off_and_a_dif_of_one_change_nothing(tmp_path, engine):
     assert one["rate_law_onset"]["dif_tension"]["max"] == 1.0
 
 
+def _yade(tmp_path, name, safety, *extra):
+    """YADE on the small L at 2.4 m/s to 0.4 mm, step ``safety`` dt_crit: the quick study's
+    cross-check run (verification/study-quick.yaml, group crosscheck) with ``extra``: its folder."""
+    ya = tmp_path / f"yade_{name}"
+    code, out = _run("yade_scripts/lspecimen.py", *SMALL, "--rate", "2.4", "--u-end", "4e-4",
+                     *extra, "--dt-safety", str(safety), "--out", str(ya))
+    assert code == 0, out
+    return ya
+
+
 def _pair(tmp_path, name, safety, *extra):
-    """YADE and lattice_ref (at YADE's dt) on the small L at 2.4 m/s to 0.4 mm: the quick study's
-    cross-check runs (verification/study-quick.yaml, group crosscheck) with ``extra``."""
+    """YADE (``_yade``) and lattice_ref at YADE's dt on the same case: their results."""
     from lattice_ref.results import read_results
     args = [*SMALL, "--rate", "2.4", "--u-end", "4e-4", *extra]
-    ya, lr = tmp_path / f"yade_{name}", tmp_path / f"lr_{name}"
-    code, out = _run("yade_scripts/lspecimen.py", *args, "--dt-safety", str(safety), "--out", str(ya))
-    assert code == 0, out
+    ya, lr = _yade(tmp_path, name, safety, *extra), tmp_path / f"lr_{name}"
     dt = json.load(open(ya / "run.json"))["dt_s"]
     code, out = _run("-m", "lattice_ref", "run", *args, "--dt", repr(dt), "--no-figures", "--out",
                      str(lr))
@@ -386,6 +393,7 @@ def test_engines_agree_with_the_rate_law(tmp_path):
     is O(dt) (5-95 % of the per-facet onset-rate ratios 0.72-1.40 at 0.4 dt_crit, 0.87-1.15 at
     0.2), so the set of facets past D = 0.5 agrees to 0.92 at 0.4 dt_crit, 0.97 at 0.2 (0.97 at
     0.4 without the law)."""
+    from lattice_ref.results import read_results
     from verification.analysis.compare import compare_histories
     law = ("--rate-law", "model-code")
     coarse = compare_histories(*(r["response"] for r in _pair(tmp_path, "c", 0.4, *law)),
@@ -396,7 +404,7 @@ def test_engines_agree_with_the_rate_law(tmp_path):
     jaccard = (ca & cb).sum() / (ca | cb).sum()
     da, db = (r["response"]["dissipated_J"].iloc[-1] for r in (a, b))
     ra, rb = (r["run"]["rate_law_onset"]["rate_1_s"]["p50"] for r in (a, b))
-    off, _ = _pair(tmp_path, "off", 0.2)
+    off = read_results(str(_yade(tmp_path, "off", 0.2)))
     print(f"\nrate law: rel L2 {coarse['rel_l2_diff']:.4f} -> {fine['rel_l2_diff']:.4f}, peak "
           f"{fine['peak_rel_diff']:+.4f}; {ca.sum()} / {cb.sum()} cracked, Jaccard {jaccard:.3f}; "
           f"dissipated {da / db - 1:+.3%}; onset rates p50 {ra:.4g} / {rb:.4g} 1/s; peak "
@@ -414,13 +422,15 @@ def test_engines_agree_with_the_rate_law(tmp_path):
 def test_quasi_static_engines_agree_with_the_rate_law(tmp_path):
     """0.25 mm/s with the law on: YADE's mass-scaled run takes its rates in the true time (its
     step times the time scale), so its peak is lattice_ref's static one within 1 % (the
-    cross-check's tolerance), and the law's onset rates are those of the true loading."""
+    cross-check's tolerance), and the law's onset rates are those of the true loading. The runs
+    end at 0.15 mm, twice the peak's displacement (0.076 mm): the peaks are those of runs to
+    0.4 mm bit for bit, at 45 % of the cost."""
     from lattice_ref.results import read_results
     runs = {}
     for engine, script in (("yade", ["yade_scripts/lspecimen.py"]),
                            ("lr", ["-m", "lattice_ref", "run", "--no-figures"])):
         out = tmp_path / engine
-        code, text = _run(*script, *SMALL, "--rate", "2.5e-4", "--u-end", "4e-4", "--rate-law",
+        code, text = _run(*script, *SMALL, "--rate", "2.5e-4", "--u-end", "1.5e-4", "--rate-law",
                           "model-code", "--out", str(out))
         assert code == 0, text
         runs[engine] = read_results(str(out))["run"]

@@ -42,3 +42,37 @@ def test_ci_runs_the_readme_test_command():
     ci = open(os.path.join(ROOT, ".ci", "run")).read()
     readme = open(os.path.join(ROOT, "README.md")).read()
     assert "make test" in readme and re.search(r"^make test\s*$", ci, re.M)
+
+
+def test_make_test_builds_a_module_fixture_once_and_spreads_the_other_tests(tmp_path):
+    """make test's scheduling (tests/conftest.py, --dist loadgroup): the tests sharing a module
+    fixture run on one worker, which builds it once; the others are shared out one by one."""
+    (tmp_path / "conftest.py").write_text(open(os.path.join(ROOT, "tests", "conftest.py")).read())
+    log = tmp_path / "log"
+    (tmp_path / "test_scheduling.py").write_text(f"""
+import os, time
+import pytest
+
+def _log(what):
+    with open({str(log)!r}, "a") as f:
+        f.write(what + " " + os.environ.get("PYTEST_XDIST_WORKER", "none") + "\\n")
+
+@pytest.fixture(scope="module")
+def shared():
+    _log("fixture")
+
+@pytest.mark.parametrize("i", range(6))
+def test_uses_the_fixture(shared, i):
+    pass
+
+@pytest.mark.parametrize("i", range(6))
+def test_on_its_own(i):
+    time.sleep(0.3)
+    _log("alone")
+""")
+    env = dict(os.environ, PYTEST_ADDOPTS="-p no:cacheprovider")
+    result = _make("test", "TEST_WORKERS=2", f"PYTEST_ARGS={tmp_path} --rootdir={tmp_path}", env=env)
+    assert result.returncode == 0 and "12 passed" in result.stdout, result.stdout + result.stderr
+    lines = log.read_text().split("\n")
+    assert sum(line.startswith("fixture") for line in lines) == 1
+    assert len({line.split()[1] for line in lines if line.startswith("alone")}) == 2

@@ -209,3 +209,24 @@ def test_critical_time_step_equals_dense_eigenvalue():
     lam = scipy.linalg.eigh(K, M, eigvals_only=True)[-1]
     assert omega == pytest.approx(np.sqrt(lam), rel=1e-9)
     assert dt == pytest.approx(2 / np.sqrt(lam), rel=1e-9)
+
+
+def test_the_kernels_cache_is_keyed_on_the_law_core_too(tmp_path):
+    """numba keys a cache on the defining file only: the kernels' cache lives in a folder named
+    after the text of kernel.py and lattice_ref/material.py, so that a changed law core is never
+    run from a cache compiled before the change (docs/yade.md 9)."""
+    from lattice_ref import material
+    from yade_scripts import kernel
+    sources = [kernel.__file__, material.__file__]
+    folder = kernel.cache_folder(sources)
+    for dispatcher in (kernel.facet_forces, kernel.facet_forces_rate, kernel.rotation_vectors):
+        assert dispatcher._cache._cache_path.startswith(folder + "/"), dispatcher
+    copies = []
+    for path in sources:
+        copy = tmp_path / ("copy_" + path.rsplit("/", 1)[1])
+        copy.write_bytes(open(path, "rb").read())
+        copies.append(str(copy))
+    assert kernel.cache_folder(copies) == folder
+    with open(copies[1], "a") as f:             # the law core edited, kernel.py not
+        f.write("\n# an edit\n")
+    assert kernel.cache_folder(copies) != folder

@@ -21,19 +21,55 @@ force moved from the nuclei to the centroids.
 from __future__ import annotations
 
 import dataclasses
+import hashlib
 import math
+import os
 from typing import NamedTuple
 
 import numba
 import numpy as np
 import scipy.sparse.linalg as spla
 
+from lattice_ref import material
 from lattice_ref.kinematics import FacetKinematics, mass_matrix
 from lattice_ref.material import (P_ALPHA, P_DT, P_E0, FacetState, facet_stress,
                                   facet_stress_rate)
 from lattice_ref.mesh import Mesh
 
 STABILITY_LIMIT = 2.0   # leapfrog (translations and YADE's angular-momentum rotations): omega dt < 2
+
+
+def cache_folder(sources) -> str:
+    """The folder of the compiled kernels' on-disk cache: yade_scripts/__pycache__/numba-DIGEST,
+    DIGEST the SHA-256 of the text of ``sources`` (the files whose code the kernels compile)."""
+    digest = hashlib.sha256()
+    for path in sources:
+        with open(path, "rb") as f:
+            digest.update(f.read())
+    return os.path.join(os.path.dirname(os.path.abspath(__file__)), "__pycache__",
+                        "numba-" + digest.hexdigest()[:16])
+
+
+def _jit(function):
+    """numba.njit with numba's on-disk cache in ``cache_folder`` of this file and the law core
+    (lattice_ref/material.py), so that a run loads the kernels compiled by an earlier run of the
+    same code (3.5-5 s of compiling a run saved). numba keys a cache on the file that defines the
+    function only: a cache beside this file would keep an old copy of the law core after the law
+    changed (measured once: a stale cache ran the previous law, 95 instead of 33 ns/facet), hence
+    the folder named after both texts. Where it cannot be written, every run compiles."""
+    folder = cache_folder([__file__, material.__file__])
+    try:
+        os.makedirs(folder, exist_ok=True)
+        writable = os.access(folder, os.W_OK)
+    except OSError:
+        writable = False
+    if not writable:
+        return numba.njit(cache=False, fastmath=False)(function)
+    saved, numba.config.CACHE_DIR = numba.config.CACHE_DIR, folder   # read by numba's locator
+    try:
+        return numba.njit(cache=True, fastmath=False)(function)
+    finally:
+        numba.config.CACHE_DIR = saved
 
 
 # The kernel's per-facet arrays, one row a facet (``facet_arrays``). Arrays, not tuples of arrays:
@@ -110,7 +146,7 @@ def principal_frames(mesh: Mesh, rho):
     return density * mesh.cell_volume, moments, quaternion_from_matrix(V)
 
 
-@numba.njit(cache=False, fastmath=False)
+@_jit
 def rotation_vectors(quat, ref_conj, theta):
     """theta (n, 3) <- the rotation vectors log(q (x) conj(q0)) of orientations ``quat`` (n, 4,
     w x y z) relative to the reference (``ref_conj``: conjugated reference orientations), in the
@@ -136,11 +172,7 @@ def _facet_forces(rate_law: bool):
     facet_stress_rate, docs/model.md 4.13) or without one (facet_stress): a constant of the
     closure, so that the kernel without a rate law holds no trace of it."""
 
-    # Not cached: numba's cache is keyed on this file only, so a cached kernel would silently keep
-    # an old copy of the law core (lattice_ref.material.facet_stress) after the law changes
-    # (measured: a stale cache ran the previous law, 95 instead of 33 ns/facet). Compiling costs
-    # about 1 s a run.
-    @numba.njit(cache=False, fastmath=False)
+    @_jit
     def facet_forces(pos, theta, ref_pos, index, geometry, table, state, out):
         """Forces F and moments T (n, 3) about the centroids acting on the bodies; updates the facet
         ``state`` in place (explicit dynamics: every step is committed).
@@ -264,7 +296,8 @@ class FacetKernel:
         return self._evaluate(pos, theta, self.facet_state)
 
     def compile(self) -> None:
-        """Compile the kernel (about 1 s) on a copy of the state, at the reference configuration."""
+        """Compile the kernel (3.5-5 s, or load it from the cache, `_jit`) on a copy of the state, at
+        the reference configuration."""
         self._evaluate(self.ref_pos, np.zeros_like(self.ref_pos), self.facet_state.copy())
 
     def _evaluate(self, pos, theta, state):
