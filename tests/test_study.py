@@ -282,16 +282,22 @@ def test_the_robustness_subset_is_yades_strip_width_on_make_verifys_runs(full):
 
 
 def test_the_step_subset_is_lattice_refs_steps_on_the_elastic_finding(full):
-    """study-robustness-step.yaml: lattice_ref, seed 1, reference and elastic at 1.0 and 2.4 m/s,
-    at the study's step (make verify's own runs: same command, same folder) and at the four
-    other settings of the step and gamma."""
+    """study-robustness-step.yaml: lattice_ref, reference and elastic at 1.0 and 2.4 m/s, at the
+    study's step (make verify's own runs where it has them: same command, same folder) and at 4
+    times it, seeds 1-3, and at the three other settings of the step and gamma, seed 1."""
     subset = st.load_plan(os.path.join(ROOT, "verification", "study-robustness-step.yaml"))
     assert {run.engine for run in subset.runs.values()} == {"lattice_ref"}
-    assert len(subset.runs) == 5 * 2 * 2
-    assert {run.tags["setup"] for run in subset.runs.values()} == {"paper", "dt4", "dt16", "dt4-g0.55",
-                                                                  "dt4-g0.6"}
-    for i in subset.groups["rate_series"] + subset.groups["elastic"]:
-        assert subset.runs[i].command == full.runs[i].command and subset.runs[i].folder == full.runs[i].folder
+    assert len(subset.runs) == (2 * 3 + 3) * 2 * 2
+    seeds = {}
+    for run in subset.runs.values():
+        seeds.setdefault(run.tags["setup"], set()).add(run.tags["seed"])
+    assert seeds == {"paper": {1, 2, 3}, "dt4": {1, 2, 3}, "dt16": {1}, "dt4-g0.55": {1}, "dt4-g0.6": {1}}
+    mine = subset.groups["rate_series"] + subset.groups["elastic"]
+    assert len(mine) == 12
+    for i in mine:
+        if i in full.runs:
+            assert subset.runs[i].command == full.runs[i].command and subset.runs[i].folder == full.runs[i].folder
+    assert len([i for i in mine if i not in full.runs]) == 4      # lattice_ref's elastic seeds 2, 3
 
 
 def test_the_study_targets_name_their_study_files_and_reports():

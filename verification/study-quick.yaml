@@ -70,14 +70,17 @@ groups:
       - {engine: yade, rate: [0.25e-3, 2.4], variant: [reference, rate law]}
       - {engine: yade, rate: 2.4, variant: [ft x1.5, Gt x1.5, rate law + ft x1.5, rate law + Gt x1.5]}
       - {engine: lattice_ref, rate: 2.4, variant: [reference, rate law]}
-  robustness:                      # reduced: one seed, the small L, three rates, one strip width, two steps
+  robustness:                      # reduced: one seed, the small L, three rates, one strip width, two steps (at two rates)
     enabled: true
     runs:
       - {engine: yade, setup: small-strip40, rate: [0.1, 1.0, 2.4], variant: [reference, ft x1.5, Gt x1.5]}
       - {engine: yade, setup: small-strip40, rate: [0.1, 1.0, 2.4], variant: elastic, options: {u-end: 2.4e-4}}
-      - {engine: lattice_ref, setup: [small-dt4, small-dt16-g0.6], rate: [0.1, 1.0, 2.4],
+      # lattice_ref's steps at 1.0 and 2.4 m/s only: at 0.1 m/s its coarse steps cost nearly as much
+      # as the study's (134 s at x4, 144 s at x16, 196 s at x1 on 2026-12-22: a linear solve costs
+      # more the longer the step), 0.22 of the quick study's 0.88 core hours for its eight runs there
+      - {engine: lattice_ref, setup: [small-dt4, small-dt16-g0.6], rate: [1.0, 2.4],
          variant: [reference, ft x1.5, Gt x1.5]}
-      - {engine: lattice_ref, setup: [small-dt4, small-dt16-g0.6], rate: [0.1, 1.0, 2.4], variant: elastic,
+      - {engine: lattice_ref, setup: [small-dt4, small-dt16-g0.6], rate: [1.0, 2.4], variant: elastic,
          options: {u-end: 2.4e-4}}
 
 calibrations:
