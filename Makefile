@@ -68,7 +68,7 @@ $(STUDY_TARGETS): verify-%: setup verify-experiments
 	$(SNAKEMAKE) --config study=verification/study-$*.yaml $(VERIFY_CONFIG) || $(SNAKEMAKE_FAILED)
 	@echo "report: results/verification-$*/report.md"
 
-# the reduced study (17-29 minutes from nothing on 2 cores, by the machine), then the checks of its outputs (pytest -m study)
+# the reduced study (about 20 minutes from nothing on 2 cores), then the checks of its outputs (pytest -m study)
 verify-quick: setup verify-experiments
 	$(SNAKEMAKE) --config study=verification/study-quick.yaml $(VERIFY_CONFIG)
 	$(PYTHON) -m pytest -m study $(PYTEST_ARGS)
