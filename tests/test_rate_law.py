@@ -359,12 +359,15 @@ def test_option_off_and_a_dif_of_one_change_nothing(tmp_path, engine):
     assert one["rate_law_onset"]["dif_tension"]["max"] == 1.0
 
 
+FAST = (*SMALL, "--rate", "2.4", "--u-end", "4e-4")      # the small L at 2.4 m/s to 0.4 mm
+
+
 def _yade(tmp_path, name, safety, *extra):
-    """YADE on the small L at 2.4 m/s to 0.4 mm, step ``safety`` dt_crit: the quick study's
-    cross-check run (verification/study-quick.yaml, group crosscheck) with ``extra``: its folder."""
+    """YADE on ``FAST``, step ``safety`` dt_crit: the quick study's cross-check run
+    (verification/study-quick.yaml, group crosscheck) with ``extra``: its folder."""
     ya = tmp_path / f"yade_{name}"
-    code, out = _run("yade_scripts/lspecimen.py", *SMALL, "--rate", "2.4", "--u-end", "4e-4",
-                     *extra, "--dt-safety", str(safety), "--out", str(ya))
+    code, out = _run("yade_scripts/lspecimen.py", *FAST, *extra, "--dt-safety", str(safety),
+                     "--out", str(ya))
     assert code == 0, out
     return ya
 
@@ -372,11 +375,10 @@ def _yade(tmp_path, name, safety, *extra):
 def _pair(tmp_path, name, safety, *extra):
     """YADE (``_yade``) and lattice_ref at YADE's dt on the same case: their results."""
     from lattice_ref.results import read_results
-    args = [*SMALL, "--rate", "2.4", "--u-end", "4e-4", *extra]
     ya, lr = _yade(tmp_path, name, safety, *extra), tmp_path / f"lr_{name}"
     dt = json.load(open(ya / "run.json"))["dt_s"]
-    code, out = _run("-m", "lattice_ref", "run", *args, "--dt", repr(dt), "--no-figures", "--out",
-                     str(lr))
+    code, out = _run("-m", "lattice_ref", "run", *FAST, *extra, "--dt", repr(dt), "--no-figures",
+                     "--out", str(lr))
     assert code == 0, out
     return read_results(str(ya)), read_results(str(lr))
 

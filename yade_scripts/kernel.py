@@ -50,6 +50,19 @@ def cache_folder(sources) -> str:
                         "numba-" + digest.hexdigest()[:16])
 
 
+def _writable_cache_folder() -> str | None:
+    """``cache_folder`` of this file and the law core, created; None where it cannot be written."""
+    folder = cache_folder([__file__, material.__file__])
+    try:
+        os.makedirs(folder, exist_ok=True)
+    except OSError:
+        return None
+    return folder if os.access(folder, os.W_OK) else None
+
+
+_CACHE_FOLDER = _writable_cache_folder()
+
+
 def _jit(function):
     """numba.njit with numba's on-disk cache in ``cache_folder`` of this file and the law core
     (lattice_ref/material.py), so that a run loads the kernels compiled by an earlier run of the
@@ -57,15 +70,9 @@ def _jit(function):
     function only: a cache beside this file would keep an old copy of the law core after the law
     changed (measured once: a stale cache ran the previous law, 95 instead of 33 ns/facet), hence
     the folder named after both texts. Where it cannot be written, every run compiles."""
-    folder = cache_folder([__file__, material.__file__])
-    try:
-        os.makedirs(folder, exist_ok=True)
-        writable = os.access(folder, os.W_OK)
-    except OSError:
-        writable = False
-    if not writable:
+    if _CACHE_FOLDER is None:
         return numba.njit(cache=False, fastmath=False)(function)
-    saved, numba.config.CACHE_DIR = numba.config.CACHE_DIR, folder   # read by numba's locator
+    saved, numba.config.CACHE_DIR = numba.config.CACHE_DIR, _CACHE_FOLDER   # read by numba's locator
     try:
         return numba.njit(cache=True, fastmath=False)(function)
     finally:
