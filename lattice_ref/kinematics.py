@@ -90,11 +90,30 @@ class FacetKinematics:
         """K = sum_k A_k L_k B_k^T C_k B_k for full per-facet 3x3 matrices ``C`` (m, 3, 3), e.g. the
         consistent tangent d sigma_k / d eps_k; non-symmetric where C is. Same pattern as
         ``stiffness``."""
-        c = self.weight[:, None, None] * C
-        values = np.einsum("kia,kij,kjb->kab", self.block, c, self.block, optimize=True).ravel()
+        CB = (self.weight[:, None, None] * C) @ self.block
+        values = (self.block.transpose(0, 2, 1) @ CB).ravel()
         data = np.bincount(self._slot, weights=values, minlength=self._pattern.nnz)
         return sp.csr_matrix((data, self._pattern.indices, self._pattern.indptr),
                              shape=self._pattern.shape)
+
+    def stiffness_map(self, entries: np.ndarray) -> sp.csr_matrix:
+        """The linear map S from the facet diagonals to the ``entries`` of K.data (indices into the
+        pattern's data, in their order): ``stiffness(diag).data[entries] = S @ diag.ravel()`` with
+        S[e, 3k + j] = A_k L_k (B_k)_ja (B_k)_jb for the entry e at (a, b) of block k. Precomputed,
+        the secant matrix of an iteration costs one sparse product instead of the block products
+        and their scatter (15 mm L: 10 against 40 ms)."""
+        m = self.mesh.n_facets
+        products = self.weight[:, None, None, None] * self.block[:, :, :, None] \
+            * self.block[:, :, None, :]                                   # (m, 3, 12, 12)
+        row_of_slot = np.full(self._pattern.nnz, -1, dtype=np.int64)
+        row_of_slot[entries] = np.arange(len(entries))
+        rows = np.broadcast_to(row_of_slot[self._slot].reshape(m, 1, 144), (m, 3, 144))
+        cols = np.broadcast_to(np.arange(3 * m).reshape(m, 3, 1), (m, 3, 144))
+        kept = rows >= 0
+        S = sp.csr_matrix((products.reshape(m, 3, 144)[kept], (rows[kept], cols[kept])),
+                          shape=(len(entries), 3 * m))
+        S.sort_indices()
+        return S
 
     def elastic_diag(self, law) -> np.ndarray:
         """The undamaged facet diagonal diag(E0, alpha E0, alpha E0) for every facet (m, 3)."""

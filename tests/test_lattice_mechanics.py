@@ -80,6 +80,64 @@ def test_internal_force_equals_secant_stiffness_times_q(prism, damage_law):
     assert np.linalg.norm(f_big - K_s @ q_big) <= 1e-12 * np.linalg.norm(f_big)
 
 
+def test_the_iteration_matrices_are_the_facet_sums(prism):
+    """K x = sum_k A_k L_k B_k^T C_k B_k x, evaluated facet by facet through the strain operator B
+    (an independent path), for the full per-facet matrices of ``stiffness_full`` and for the
+    precomputed secant map of the free system: FreeSystem.secant(diag, c) = (K(diag) + c M)_ff."""
+    from lattice_ref.implicit.assembly import FreeSystem
+    kin = FacetKinematics(prism)
+    rng = np.random.default_rng(3)
+    m = prism.n_facets
+    C = 1e10 * rng.standard_normal((m, 3, 3))
+    diag = 1e10 * rng.uniform(0.1, 1.0, (m, 3))
+    x = rng.standard_normal(kin.n_dofs)
+
+    def facet_sum(per_facet, x):
+        return kin.internal_force(np.einsum("kij,kj->ki", per_facet, kin.strain(x)))
+
+    full = kin.stiffness_full(C) @ x
+    np.testing.assert_allclose(full, facet_sum(C, x), rtol=0, atol=1e-12 * np.abs(full).max())
+    M = mass_matrix(prism, RHO)
+    free = make_boundary(prism).free
+    system = FreeSystem(kin, M, free)
+    c = 1e9
+    expected = (kin.stiffness(diag) + c * M)[free][:, free]
+    for got in (system.secant(diag, c), system.matrix(kin.stiffness(diag), c)):
+        assert got.shape == expected.shape
+        assert abs(got - expected).max() <= 1e-13 * abs(expected).max()
+    x_free = np.zeros_like(x)
+    x_free[free] = x[free]
+    secant = system.secant(diag, 0.0) @ x[free]
+    np.testing.assert_allclose(secant, facet_sum(diag[:, :, None] * np.eye(3), x_free)[free],
+                               rtol=0, atol=1e-12 * np.abs(secant).max())
+
+
+def test_block_jacobi_reuses_its_positions_for_the_same_pattern_only(prism):
+    """The block-Jacobi preconditioner is the inverse of A's 6x6 diagonal blocks; the positions of
+    those blocks are found once per sparsity pattern, not per matrix (every assembly makes new
+    index arrays), and found anew for another pattern."""
+    from lattice_ref.implicit.assembly import FreeSystem
+    from lattice_ref.implicit.linear import BlockJacobiCG, SolverStats
+    kin = FacetKinematics(prism)
+    M = mass_matrix(prism, RHO)
+    rng = np.random.default_rng(4)
+    diag = 1e10 * rng.uniform(0.1, 1.0, (prism.n_facets, 3))
+    cg = BlockJacobiCG(SolverStats())
+    systems = [FreeSystem(kin, M, make_boundary(prism).free),
+               FreeSystem(kin, M, np.arange(kin.n_dofs))]
+    for system in systems:
+        A1, A2 = system.secant(diag, 1e9), system.secant(0.5 * diag, 2e9)
+        n = A1.shape[0] // 6
+        P1 = cg._block_jacobi(A1)
+        positions = cg._slots
+        P2 = cg._block_jacobi(A2)
+        assert cg._slots is positions
+        for A, P in ((A1, P1), (A2, P2)):
+            blocks = A.toarray().reshape(n, 6, n, 6)[np.arange(n), :, np.arange(n), :]
+            np.testing.assert_allclose(P.toarray().reshape(n, 6, n, 6)[np.arange(n), :, np.arange(n), :],
+                                       np.linalg.inv(blocks), rtol=1e-10)
+
+
 def test_mass_and_inertia_about_the_centroid(prism):
     """Rigid motions about the box centre G: P^T M P = [[m I, 0], [0, J_G]] with m = rho V and
     the box tensor J_G = m/12 diag(b^2 + c^2, a^2 + c^2, a^2 + b^2)."""

@@ -1,7 +1,8 @@
 # SPDX-License-Identifier: GPL-2.0-or-later
 """Iteration matrices of the Newton steps, on the free DOFs (docs/model.md 5.1):
 
-- secant:  (K_s(D) + c M)_ff, K_s = sum_k A L B_k^T max(1 - D_k, floor) D_e B_k, cached on (D, c);
+- secant:  (K_s(D) + c M)_ff, K_s = sum_k A L B_k^T max(1 - D_k, floor) D_e B_k, cached on (D, c),
+  by the precomputed map of the facet diagonals to the matrix data (FacetKinematics.stiffness_map);
 - tangent: (K_t + c M)_ff, K_t = sum_k A L B_k^T C_k B_k with C_k = d sigma_k / d eps_k, the
   consistent tangent of the trial stress (non-symmetric where damage grows), plus floor D_e.
 
@@ -10,6 +11,7 @@ fixed sparsity patterns (lattice_ref.kinematics; FreeSystem gathers the free-fre
 """
 from __future__ import annotations
 
+import functools
 import time
 
 import numpy as np
@@ -24,6 +26,7 @@ class FreeSystem:
 
     def __init__(self, kin, mass, free: np.ndarray):
         n = kin.n_dofs
+        self.kin = kin
         probe = kin.stiffness(np.ones((kin.mesh.n_facets, 3)))
         index = sp.csr_matrix((np.arange(1, probe.nnz + 1, dtype=float), probe.indices, probe.indptr),
                               shape=probe.shape)[free][:, free]
@@ -43,7 +46,19 @@ class FreeSystem:
             self.mass_data, self.mass_slot = m_ff.data, slot
 
     def matrix(self, K: sp.csr_matrix, mass_coefficient: float) -> sp.csr_matrix:
-        data = K.data[self.gather]
+        """(K + c M)_ff of a matrix K on the kinematics' pattern."""
+        return self._with_mass(K.data[self.gather], mass_coefficient)
+
+    def secant(self, diag: np.ndarray, mass_coefficient: float) -> sp.csr_matrix:
+        """(K + c M)_ff of the facet diagonals ``diag`` (m, 3): ``matrix(kin.stiffness(diag), c)``
+        by one sparse product with the free entries' stiffness map (built at the first call)."""
+        return self._with_mass(self._secant_map @ diag.ravel(), mass_coefficient)
+
+    @functools.cached_property
+    def _secant_map(self) -> sp.csr_matrix:
+        return self.kin.stiffness_map(self.gather)
+
+    def _with_mass(self, data: np.ndarray, mass_coefficient: float) -> sp.csr_matrix:
         if mass_coefficient:
             data[self.mass_slot] += mass_coefficient * self.mass_data   # slots are unique
         return sp.csr_matrix((data, self.indices, self.indptr), shape=self.shape)
@@ -67,7 +82,7 @@ class Assembly:
         start = time.perf_counter()
         p = self.problem
         diag = np.maximum(1.0 - damage, self.floor)[:, None] * p.elastic_diag
-        A = p.system.matrix(p.kin.stiffness(diag), mass_coefficient)
+        A = p.system.secant(diag, mass_coefficient)
         self._key, self._matrix = (damage.copy(), mass_coefficient), A
         self._count(start)
         return A

@@ -110,16 +110,18 @@ class BlockJacobiCG:
         return x, False
 
     def _block_jacobi(self, A):
-        """Inverse 6x6 diagonal blocks of A (a BSR matrix); their positions are cached per pattern."""
-        if self._slots is None or self._slots[0] is not A.indices:
+        """Inverse 6x6 diagonal blocks of A (a BSR matrix); their positions are cached per pattern
+        (compared by value: every assembly makes new index arrays)."""
+        if self._slots is None or not (np.array_equal(self._slots[0], A.indptr)
+                                       and np.array_equal(self._slots[1], A.indices)):
             rows = np.repeat(np.arange(A.shape[0]), np.diff(A.indptr))
             own = np.flatnonzero(rows // 6 == A.indices // 6)
             order = np.lexsort((A.indices[own], rows[own]))
             if len(own) != 6 * A.shape[0]:
                 raise ValueError("the matrix lacks full 6x6 diagonal blocks")
-            self._slots = (A.indices, own[order])
+            self._slots = (A.indptr.copy(), A.indices.copy(), own[order])
         n = A.shape[0] // 6
-        inverse = np.linalg.inv(A.data[self._slots[1]].reshape(n, 6, 6))
+        inverse = np.linalg.inv(A.data[self._slots[2]].reshape(n, 6, 6))
         return sp.bsr_matrix((inverse, np.arange(n), np.arange(n + 1)), shape=A.shape)
 
 
