@@ -1,13 +1,14 @@
 # A measured subset of the robustness group (make verify-robustness): lattice_ref's time step and
-# Newmark's gamma on the finding "1.0 and 2.4 m/s: elastic and inelastic differ", the one the step
-# is expected to move (the coarse step under-resolves the abrupt start, which sets the elastic first
-# peak): the reference and the elastic model at 1.0 and 2.4 m/s, at the study's step (the base
-# setting, make verify's runs, with the elastic model at seeds 2 and 3 too) and at 4 times it,
-# seeds 1-3 (the finding's margin is within the seeds' scatter), and at 16 times it and at 4 times it
-# with gamma 0.55, 0.6, seed 1.
+# Newmark's gamma on the two findings of the elastic first peak, the one the step is expected to move
+# (the coarse step under-resolves the abrupt start, which sets that peak). "1.0 and 2.4 m/s: elastic
+# and inelastic differ": the reference and the elastic model at 1.0 and 2.4 m/s, at the study's step
+# (the base setting, make verify's runs, with the elastic model at seeds 2 and 3 too) and at 4 times
+# it, seeds 1-3 (the finding's margin is within the seeds' scatter), and at 16 times it and at 4 times
+# it with gamma 0.55, 0.6, seed 1. "0.1 m/s: elastic and inelastic behave the same": the reference
+# and the elastic model at 0.1 m/s, seed 1, at the study's step and at 4 times it.
 inherit: study-robustness.yaml
 study: robustness-step
-title: "robustness of 'elastic and inelastic differ' to lattice_ref's time step and gamma (15 mm)"
+title: "robustness of the elastic findings to lattice_ref's time step and gamma (15 mm)"
 
 paths:
   runs: results/study
@@ -17,12 +18,16 @@ groups:
   rate_series:
     runs:
       - {engine: lattice_ref, rate: [1.0, 2.4], seed: [1, 2, 3]}
+      - {engine: lattice_ref, rate: 0.1, seed: 1}
   parametric: {enabled: false}
   elastic:
     runs:
       - {engine: lattice_ref, rate: [1.0, 2.4], seed: [1, 2, 3], variant: elastic}
+      - {engine: lattice_ref, rate: 0.1, seed: 1, variant: elastic}
   robustness:
     runs:
+      - {engine: lattice_ref, setup: dt4, rate: 0.1, seed: 1, variant: reference}
+      - {engine: lattice_ref, setup: dt4, rate: 0.1, seed: 1, variant: elastic, options: {u-end: 1.0e-3}}
       - {engine: lattice_ref, setup: dt4, rate: [1.0, 2.4], seed: [1, 2, 3], variant: reference}
       - {engine: lattice_ref, setup: dt4, rate: [1.0, 2.4], seed: [1, 2, 3], variant: elastic,
          options: {u-end: 1.0e-3}}
