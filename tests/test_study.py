@@ -285,18 +285,18 @@ def test_the_step_subset_is_lattice_refs_steps_on_the_elastic_findings(full):
     """study-robustness-step.yaml: lattice_ref, reference and elastic at 1.0 and 2.4 m/s, at the
     study's step (make verify's own runs where it has them: same command, same folder) and at 4
     times it, seeds 1-3, and at the three other settings of the step and gamma, seed 1; at 0.1 m/s
-    at the study's step and at 4 times it with gamma 0.5 and 0.6, seed 1."""
+    at the study's step, at 16 times it and at 4 times it with gamma 0.5 and 0.6, seed 1."""
     subset = st.load_plan(os.path.join(ROOT, "verification", "study-robustness-step.yaml"))
     assert {run.engine for run in subset.runs.values()} == {"lattice_ref"}
-    assert len(subset.runs) == (2 * 3 + 3) * 2 * 2 + 3 * 2
+    assert len(subset.runs) == (2 * 3 + 3) * 2 * 2 + 4 * 2
     seeds, rates = {}, {}
     for run in subset.runs.values():
         seeds.setdefault(run.tags["setup"], set()).add(run.tags["seed"])
         rates.setdefault(run.tags["setup"], set()).add(run.tags["rate_m_s"])
     assert seeds == {"paper": {1, 2, 3}, "dt4": {1, 2, 3}, "dt16": {1}, "dt4-g0.55": {1}, "dt4-g0.6": {1}}
-    assert rates == {"paper": {0.1, 1.0, 2.4}, "dt4": {0.1, 1.0, 2.4}, "dt16": {1.0, 2.4},
+    assert rates == {"paper": {0.1, 1.0, 2.4}, "dt4": {0.1, 1.0, 2.4}, "dt16": {0.1, 1.0, 2.4},
                      "dt4-g0.55": {1.0, 2.4}, "dt4-g0.6": {0.1, 1.0, 2.4}}
-    assert sum(run.tags["rate_m_s"] == 0.1 for run in subset.runs.values()) == 6
+    assert sum(run.tags["rate_m_s"] == 0.1 for run in subset.runs.values()) == 8
     mine = subset.groups["rate_series"] + subset.groups["elastic"]
     assert len(mine) == 14
     for i in mine:

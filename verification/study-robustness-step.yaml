@@ -5,8 +5,8 @@
 # (the base setting, make verify's runs, with the elastic model at seeds 2 and 3 too) and at 4 times
 # it, seeds 1-3 (the finding's margin is within the seeds' scatter), and at 16 times it and at 4 times
 # it with gamma 0.55, 0.6, seed 1. "0.1 m/s: elastic and inelastic behave the same": the reference
-# and the elastic model at 0.1 m/s, seed 1, at the study's step and at 4 times it, with gamma 0.5
-# and 0.6.
+# and the elastic model at 0.1 m/s, seed 1, at the study's step, at 16 times it and at 4 times it
+# with gamma 0.5 and 0.6.
 inherit: study-robustness.yaml
 study: robustness-step
 title: "robustness of the elastic findings to lattice_ref's time step and gamma (15 mm)"
@@ -27,8 +27,8 @@ groups:
       - {engine: lattice_ref, rate: 0.1, seed: 1, variant: elastic}
   robustness:
     runs:
-      - {engine: lattice_ref, setup: [dt4, dt4-g0.6], rate: 0.1, seed: 1, variant: reference}
-      - {engine: lattice_ref, setup: [dt4, dt4-g0.6], rate: 0.1, seed: 1, variant: elastic,
+      - {engine: lattice_ref, setup: [dt4, dt16, dt4-g0.6], rate: 0.1, seed: 1, variant: reference}
+      - {engine: lattice_ref, setup: [dt4, dt16, dt4-g0.6], rate: 0.1, seed: 1, variant: elastic,
          options: {u-end: 1.0e-3}}
       - {engine: lattice_ref, setup: dt4, rate: [1.0, 2.4], seed: [1, 2, 3], variant: reference}
       - {engine: lattice_ref, setup: dt4, rate: [1.0, 2.4], seed: [1, 2, 3], variant: elastic,
