@@ -336,3 +336,19 @@ def test_particle_size_is_judged_where_the_loading_area_cracks():
     evidence = result.set_index("finding").loc[_name("finer mesh"), "evidence"]
     assert "(not part of the reading: a localized crack) 0.1 m/s: l_min 7.5 mm" in evidence
     assert _status(study(size={0.0075: 1.02}))[0][_name("finer mesh")] == FAIL
+
+
+def test_the_robustness_line_counts_only_judged_settings_as_flips():
+    """A setting that lacks runs is neither robust nor a flip; a base setting that cannot be
+    judged gives no line (the report said "flips with dt4-g0.55 (NOT COMPARABLE)" before)."""
+    from verification.analysis.robustness import robustness_lines
+    t = pd.DataFrame({"engine": ["lattice_ref"] * 4 + ["yade"] * 2,
+                      "setting": ["paper", "dt4", "dt16", "dt4-g0.55", "paper", "strip10"],
+                      "status": [FAIL, FAIL, PASS, NOT_COMPARABLE, NOT_COMPARABLE, FAIL]})
+    lattice, yade, end = robustness_lines(t)
+    assert lattice == ("- lattice_ref: FAIL in the base setting (paper); robust to dt4; "
+                       "flips with dt16 (PASS); not comparable at dt4-g0.55")
+    assert yade == ("- yade: NOT COMPARABLE in the base setting (paper); nothing to be robust against; "
+                    "strip10 FAIL")
+    assert end == ""
+    assert robustness_lines(t.iloc[:1]) == ["- lattice_ref: FAIL in the base setting (paper); no other setting", ""]

@@ -21,7 +21,7 @@ import pandas as pd
 from ..folders import read_run
 from ..measures import DAMAGE_THRESHOLD
 from . import tables as tb
-from .catalogue import FINDINGS, table
+from .catalogue import FINDINGS, NOT_COMPARABLE, table
 from .findings import FindingTables
 from .findings.elastic import elastic_differs_at_high_rates, elastic_same_at_low_rate
 from .findings.parameters import fracture_parameters_vanish, regain_with_loading_area_cracking
@@ -91,19 +91,26 @@ def _table(name: str):
 
 
 def robustness_lines(t: pd.DataFrame) -> list[str]:
-    """Per engine: "robust to ..." or "flips with ..." against the base setting's verdict (the
-    engine's first row)."""
+    """Per engine, against the base setting's verdict (the engine's first row): "robust to" the
+    settings judged alike, "flips with" those judged otherwise (with their verdict), "not
+    comparable at" those that lack what the reading needs, which are neither. A base setting that
+    is NOT COMPARABLE gives no line, only each setting's verdict."""
     lines = []
     for engine, g in t.groupby("engine", sort=False):
         status, base, others = g["status"].iloc[0], g["setting"].iloc[0], g.iloc[1:]
-        flips = others[others["status"] != status]
-        judged = others[others["status"] != "NOT COMPARABLE"]
-        text = (f"- {engine}: {status} in the base setting ({base}); "
-                + (f"robust to {', '.join(judged['setting'])}" if flips.empty else
-                   "flips with " + ", ".join(f"{r.setting} ({r.status})" for r in flips.itertuples())
-                   + (f"; robust to {', '.join(s for s in judged['setting'] if s not in set(flips['setting']))}"
-                      if len(judged) > len(flips) else "")))
-        lines.append(text)
+        if status == NOT_COMPARABLE:
+            verdicts = ", ".join(f"{r.setting} {r.status}" for r in others.itertuples())
+            parts = ["nothing to be robust against" + (f"; {verdicts}" if verdicts else "")]
+        else:
+            same = others[others["status"] == status]
+            flips = others[~others["status"].isin([status, NOT_COMPARABLE])]
+            unjudged = others[others["status"] == NOT_COMPARABLE]
+            parts = ([f"robust to {', '.join(same['setting'])}"] if len(same) else []) \
+                + (["flips with " + ", ".join(f"{r.setting} ({r.status})" for r in flips.itertuples())]
+                   if len(flips) else []) \
+                + ([f"not comparable at {', '.join(unjudged['setting'])}"] if len(unjudged) else [])
+        lines.append(f"- {engine}: {status} in the base setting ({base}); "
+                     + ("; ".join(parts) or "no other setting"))
     return lines + [""]
 
 
