@@ -58,3 +58,24 @@ def test_the_discrete_panel_is_within_15_percent_of_linear_elasticity():
     print(f"\nWinkler's panel, elastic stiffness: lattice (15 mm) {lattice / 1e6:.1f} kN/mm, "
           f"continuum {continuum / 1e6:.1f} kN/mm, ratio {lattice / continuum:.3f}")
     assert 1.0 < lattice / continuum < 1.15
+
+
+def test_the_elastic_solve_runs_on_one_blas_thread(monkeypatch):
+    """unit_elastic_solution (every lattice_ref run's default step) factorises on one BLAS thread
+    whatever the caller allows: OpenBLAS threads that compete with other processes spin (the
+    panel above: 695 s with 2 threads beside two other processes, 22 s with 1)."""
+    from threadpoolctl import threadpool_info, threadpool_limits
+    seen = []
+    splu = unit_elastic_solution.__globals__["spla"].splu
+
+    def spy(*args, **kwargs):
+        seen.extend(p["num_threads"] for p in threadpool_info() if p["user_api"] == "blas")
+        return splu(*args, **kwargs)
+
+    monkeypatch.setattr(unit_elastic_solution.__globals__["spla"], "splu", spy)
+    mesh = build_mesh(make_specimen("lspecimen", scale=0.4), 0.02, 1)
+    problem = implicit.make_problem(mesh, ElasticLaw.from_macro(E=E, nu=NU, rho=2400.0),
+                                    LoadHistory(2.5e-4), implicit.QUASI_STATIC)
+    with threadpool_limits(limits=2, user_api="blas"):
+        unit_elastic_solution(problem)
+    assert seen and set(seen) == {1}

@@ -208,9 +208,10 @@ def test_runner_end_to_end(tmp_path, code, complete, expected):
         sys.exit({code})
     """))
     out = str(tmp_path / "res")
+    many = {**os.environ, "OMP_NUM_THREADS": "4", "NUMBA_NUM_THREADS": "4"}   # the runner sets 1
     proc = subprocess.run([sys.executable, "-m", "verification.runner", "--out", out, "--accept",
                            "0,3", "--", sys.executable, str(script)], cwd=ROOT,
-                          capture_output=True, text=True, timeout=60)
+                          capture_output=True, text=True, timeout=60, env=many)
     assert proc.returncode == expected, proc.stderr
     # the engine wrote into res.partial; the folder appears only for an accepted run
     assert os.path.isfile(os.path.join(out, "run.json")) == (expected == 0)

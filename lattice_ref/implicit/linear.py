@@ -29,6 +29,13 @@ import scipy.sparse as sp
 import scipy.sparse.linalg as spla
 
 
+# One BLAS thread per process (run.py's loop, timestep.py's elastic solve): SuperLU's dense kernels
+# gain nothing from a second OpenBLAS thread on the matrices of these meshes (factorisation at 15
+# mm: 0.48 s with 2 threads, 0.47 s with 1), and OpenBLAS threads that compete with another process
+# for the cores spin: 82 s of system time in a 15 mm quasi-static run (1 thread: 11 s), and the
+# COLAMD factorisation of Winkler's panel at 15 mm took 695 s beside two other processes on 2 cores
+# (1 thread: 22 s). The study runs one simulation per core.
+BLAS_THREADS = 1
 GMRES_ACCEPT = 10.0     # a GMRES result whose true residual is within this x its tolerance is kept
 
 

@@ -9,16 +9,11 @@ import time
 from threadpoolctl import threadpool_limits
 
 from .control import Controls, Fallback, NominalSteps
+from .linear import BLAS_THREADS
 from .newton import Tolerances
 from .problem import Problem, State
 from .recorder import Recorder, RunResult
 from .step import Stepper, default_stepper
-
-# One BLAS thread per run: SuperLU's dense kernels gain nothing from a second OpenBLAS thread on
-# the matrices of these meshes (factorisation at 15 mm: 0.48 s with 2 threads, 0.47 s with 1) and
-# a second thread competing with another run for the cores cost 82 s of system time in a 15 mm
-# quasi-static run (1 thread: 11 s); the study runs one simulation per core.
-BLAS_THREADS = 1
 
 STOP_REQUESTED = "stop requested"
 

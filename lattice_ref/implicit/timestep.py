@@ -6,6 +6,9 @@ import math
 
 import numpy as np
 import scipy.sparse.linalg as spla
+from threadpoolctl import threadpool_limits
+
+from .linear import BLAS_THREADS
 
 WAVE_FRACTION = 0.5            # dynamic dt <= WAVE_FRACTION l_min / c_p, c_p = sqrt(E0 / rho)
 STEPS_TO_ELASTIC_LIMIT_DYNAMIC = 10   # dynamic dt <= (u_el / rate) / this
@@ -28,7 +31,8 @@ def unit_elastic_solution(problem) -> tuple[np.ndarray, float]:
     q = np.zeros(b.n_dofs)
     q[b.prescribed] = b.prescribed_values(1.0)
     rhs = -(K @ q)[b.free]
-    q[b.free] = spla.splu(problem.system.matrix(K, 0.0).tocsc(), permc_spec="COLAMD").solve(rhs)
+    with threadpool_limits(limits=BLAS_THREADS, user_api="blas"):
+        q[b.free] = spla.splu(problem.system.matrix(K, 0.0).tocsc(), permc_spec="COLAMD").solve(rhs)
     return q, b.load_force((K @ q)[b.prescribed])
 
 
