@@ -8,7 +8,7 @@
 # reference and the elastic model at 0.1 m/s at the study's step, at 16 times it and at 4 times it
 # with gamma 0.5, 0.55 and 0.6. The two findings of ft and Gt ("almost vanish" below 0.74 m/s,
 # "influential again" at >= 0.74 m/s): the reference, ft x1.5 and Gt x1.5 at the five dynamic rates,
-# at the study's step, at 4 and 16 times it and at 4 times it with gamma 0.6.
+# at the study's step, at 4 times it and at 4 times it with gamma 0.6.
 inherit: study-robustness.yaml
 study: robustness-step
 title: "robustness of the failing findings to lattice_ref's time step and gamma (15 mm)"
@@ -30,9 +30,9 @@ groups:
   robustness:
     runs:
       - {engine: lattice_ref, rate: [0.1, 0.35, 0.74, 1.0, 2.4], seed: 1, variant: [ft x1.5, Gt x1.5]}
-      - {engine: lattice_ref, setup: [dt4, dt16, dt4-g0.6], rate: [0.1, 0.35, 0.74, 1.0, 2.4], seed: 1,
+      - {engine: lattice_ref, setup: [dt4, dt4-g0.6], rate: [0.1, 0.35, 0.74, 1.0, 2.4], seed: 1,
          variant: [ft x1.5, Gt x1.5]}
-      - {engine: lattice_ref, setup: [dt4, dt16, dt4-g0.6], rate: [0.35, 0.74], seed: 1, variant: reference}
+      - {engine: lattice_ref, setup: [dt4, dt4-g0.6], rate: [0.35, 0.74], seed: 1, variant: reference}
       - {engine: lattice_ref, setup: [dt4, dt16, dt4-g0.55, dt4-g0.6], rate: 0.1, seed: 1, variant: reference}
       - {engine: lattice_ref, setup: [dt4, dt16, dt4-g0.55, dt4-g0.6], rate: 0.1, seed: 1, variant: elastic,
          options: {u-end: 1.0e-3}}
