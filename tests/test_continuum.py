@@ -3,6 +3,8 @@
 panel) and the discrete model held to it."""
 import numpy as np
 import pytest
+import scipy.sparse.linalg as spla
+from threadpoolctl import threadpool_info, threadpool_limits
 
 from lattice_ref import implicit
 from lattice_ref.implicit.timestep import unit_elastic_solution
@@ -64,15 +66,13 @@ def test_the_elastic_solve_runs_on_one_blas_thread(monkeypatch):
     """unit_elastic_solution (every lattice_ref run's default step) factorises on one BLAS thread
     whatever the caller allows: OpenBLAS threads that compete with other processes spin (the
     panel above: 695 s with 2 threads beside two other processes, 22 s with 1)."""
-    from threadpoolctl import threadpool_info, threadpool_limits
-    seen = []
-    splu = unit_elastic_solution.__globals__["spla"].splu
+    seen, splu = [], spla.splu
 
     def spy(*args, **kwargs):
         seen.extend(p["num_threads"] for p in threadpool_info() if p["user_api"] == "blas")
         return splu(*args, **kwargs)
 
-    monkeypatch.setattr(unit_elastic_solution.__globals__["spla"], "splu", spy)
+    monkeypatch.setattr(spla, "splu", spy)
     mesh = build_mesh(make_specimen("lspecimen", scale=0.4), 0.02, 1)
     problem = implicit.make_problem(mesh, ElasticLaw.from_macro(E=E, nu=NU, rho=2400.0),
                                     LoadHistory(2.5e-4), implicit.QUASI_STATIC)

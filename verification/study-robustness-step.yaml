@@ -1,6 +1,6 @@
 # A measured subset of the robustness group (make verify-robustness): lattice_ref's time step and
-# Newmark's gamma, seed 1 unless said. The two findings of the elastic first peak, the one the step is
-# expected to move (the coarse step under-resolves the abrupt start, which sets that peak). "1.0 and
+# Newmark's gamma, seed 1 unless said. The two findings of the elastic first peak, the quantity the step
+# is expected to move (the coarse step under-resolves the abrupt start, which sets that peak). "1.0 and
 # 2.4 m/s: elastic and inelastic differ": the reference and the elastic model at 1.0 and 2.4 m/s, at
 # the study's step (the base setting, make verify's runs, with the elastic model at seeds 2 and 3 too)
 # and at 4 times it, seeds 1-3 (the finding's margin is within the seeds' scatter), and at 16 times

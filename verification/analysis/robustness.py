@@ -102,13 +102,12 @@ def robustness_lines(t: pd.DataFrame) -> list[str]:
             verdicts = ", ".join(f"{r.setting} {r.status}" for r in others.itertuples())
             parts = ["nothing to be robust against" + (f"; {verdicts}" if verdicts else "")]
         else:
-            same = others[others["status"] == status]
             flips = others[~others["status"].isin([status, NOT_COMPARABLE])]
-            unjudged = others[others["status"] == NOT_COMPARABLE]
-            parts = ([f"robust to {', '.join(same['setting'])}"] if len(same) else []) \
-                + (["flips with " + ", ".join(f"{r.setting} ({r.status})" for r in flips.itertuples())]
-                   if len(flips) else []) \
-                + ([f"not comparable at {', '.join(unjudged['setting'])}"] if len(unjudged) else [])
+            parts = [f"{words} {', '.join(items)}" for words, items in (
+                ("robust to", list(others.loc[others["status"] == status, "setting"])),
+                ("flips with", [f"{r.setting} ({r.status})" for r in flips.itertuples()]),
+                ("not comparable at", list(others.loc[others["status"] == NOT_COMPARABLE, "setting"])))
+                if items]
         lines.append(f"- {engine}: {status} in the base setting ({base}); "
                      + ("; ".join(parts) or "no other setting"))
     return lines + [""]
