@@ -284,23 +284,23 @@ def test_the_robustness_subset_is_yades_strip_width_on_make_verifys_runs(full):
 def test_the_step_subset_is_lattice_refs_steps_on_the_four_failing_findings(full):
     """study-robustness-step.yaml: lattice_ref; the elastic findings: reference and elastic at 1.0
     and 2.4 m/s, at the study's step (make verify's own runs where it has them: same command, same
-    folder) and at 4 times it, seeds 1-3, and at the three other settings of the step and gamma,
-    seed 1; at 0.1 m/s at the study's step, at 16 times it and at 4 times it with gamma 0.5, 0.55
-    and 0.6, seed 1. The ft and Gt findings: reference, ft x1.5 and Gt x1.5 at the five dynamic
-    rates at the study's step, at 4 times it and at 4 times it with gamma 0.6, seed 1."""
+    folder) and at 4 times it with gamma 0.5, 0.55 and 0.6, seeds 1-3, and at 16 times it, seed 1;
+    at 0.1 m/s at the study's step, at 16 times it and at 4 times it with gamma 0.5, 0.55 and 0.6,
+    seed 1. The ft and Gt findings: reference, ft x1.5 and Gt x1.5 at the five dynamic
+    rates at all five settings, seed 1."""
     subset = st.load_plan(os.path.join(ROOT, "verification", "study-robustness-step.yaml"))
     assert {run.engine for run in subset.runs.values()} == {"lattice_ref"}
-    assert len(subset.runs) == (2 * 3 + 3) * 2 * 2 + 5 * 2 + 3 * 2 * 5 + 3 * 2
+    assert len(subset.runs) == (4 * 3 + 1) * 2 * 2 + 5 * 2 + 5 * 2 * 5 + 5 * 2
     seeds, rates = {}, {}
     for run in subset.runs.values():
         seeds.setdefault(run.tags["setup"], set()).add(run.tags["seed"])
         rates.setdefault(run.tags["setup"], set()).add(run.tags["rate_m_s"])
-    assert seeds == {"paper": {1, 2, 3}, "dt4": {1, 2, 3}, "dt16": {1}, "dt4-g0.55": {1}, "dt4-g0.6": {1}}
+    assert seeds == {"paper": {1, 2, 3}, "dt4": {1, 2, 3}, "dt16": {1}, "dt4-g0.55": {1, 2, 3},
+                     "dt4-g0.6": {1, 2, 3}}
     dynamic = {0.1, 0.35, 0.74, 1.0, 2.4}
-    assert rates == {"paper": dynamic, "dt4": dynamic, "dt16": {0.1, 1.0, 2.4},
-                     "dt4-g0.55": {0.1, 1.0, 2.4}, "dt4-g0.6": dynamic}
-    assert sum(run.tags["rate_m_s"] == 0.1 for run in subset.runs.values()) == 10 + 3 * 2
-    for setup in ("paper", "dt4", "dt4-g0.6"):                  # every rate has its reference, ft and Gt, seed 1
+    assert rates == dict.fromkeys(seeds, dynamic)
+    assert sum(run.tags["rate_m_s"] == 0.1 for run in subset.runs.values()) == 10 + 5 * 2
+    for setup in seeds:                                         # every rate has its reference, ft and Gt, seed 1
         cases = {(run.tags["rate_m_s"], run.tags["variant"]) for run in subset.runs.values()
                  if run.tags["setup"] == setup and run.tags["seed"] == 1}
         assert {(r, v) for r in dynamic for v in ("reference", "ft x1.5", "Gt x1.5")} <= cases, setup
@@ -315,7 +315,9 @@ def test_the_step_subset_is_lattice_refs_steps_on_the_four_failing_findings(full
         if i in group.runs:
             assert subset.runs[i].command == group.runs[i].command and subset.runs[i].folder == group.runs[i].folder
         else:
-            assert subset.runs[i].tags["setup"] == "dt4" and subset.runs[i].tags["seed"] in (2, 3), i
+            run = subset.runs[i]
+            assert run.tags["setup"] in ("dt4", "dt4-g0.55", "dt4-g0.6") and run.tags["seed"] in (2, 3), i
+            assert run.tags["rate_m_s"] in (1.0, 2.4) and run.tags["variant"] in ("reference", "elastic"), i
 
 
 def test_the_study_targets_name_their_study_files_and_reports():
