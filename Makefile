@@ -61,7 +61,7 @@ verify: setup verify-experiments
 # verify-NAME runs verification/study-NAME.yaml, report in results/verification-NAME/report.md.
 #   robustness       the robustness of the findings that fail
 #   robustness-yade  its YADE part alone, the load strip's width (162 runs)
-#   robustness-step  lattice_ref's step and gamma on the four findings that fail (106 runs)
+#   robustness-step  lattice_ref's step and gamma on the four findings that fail (122 runs)
 #   rate-law         the third remedy, the rate-dependent strength, against the reference (64 runs)
 STUDY_TARGETS = verify-robustness verify-robustness-yade verify-robustness-step verify-rate-law
 $(STUDY_TARGETS): verify-%: setup verify-experiments
