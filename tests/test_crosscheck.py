@@ -4,7 +4,7 @@ the load-force histories agree, and agree better at a smaller time step; at the 
 cracked facets and the dissipated energy agree; the quasi-static case by YADE's mass scaling
 agrees with lattice_ref's static solver. The runs are the quick study's group ``crosscheck``
 (verification/study-quick.yaml), run here as the workflow runs them (verification.runner), so
-the test and the study check the same cases."""
+the test and the study check the same cases (the quasi-static pair to a shorter end)."""
 import os
 import subprocess
 
@@ -27,9 +27,10 @@ QS_PEAK_TOLERANCE = 0.01      # YADE mass-scaled quasi-static vs lattice_ref sta
 CRACKED = 0.5
 
 
-def _run_group(root, group, rate=None) -> dict:
+def _run_group(root, group, rate=None, extra=()) -> dict:
     """The quick study's runs of ``group`` (at ``rate``, if given) in ``root``, YADE's first (the
-    lattice_ref runs take their dt from them), as verification.runner runs them: {id: folder}."""
+    lattice_ref runs take their dt from them), as verification.runner runs them, with the options
+    ``extra`` after the study's: {id: folder}."""
     plan = st.load_plan(os.path.join(ROOT, st.QUICK_YAML))
     runs = [plan.runs[i] for i in plan.groups[group]
             if rate is None or plan.runs[i].tags["rate_m_s"] == rate]
@@ -37,7 +38,7 @@ def _run_group(root, group, rate=None) -> dict:
     for run in sorted(runs, key=lambda r: r.engine != "yade"):
         flags = ["--dt-from", folders[run.dt_from]] if run.dt_from else []
         proc = subprocess.run(["/usr/bin/python3", "-m", "verification.runner", "--out",
-                               folders[run.id], *flags, "--", *run.command],
+                               folders[run.id], *flags, "--", *run.command, *extra],
                               cwd=ROOT, capture_output=True, text=True, timeout=1800)
         assert proc.returncode == 0, proc.stdout[-2000:] + proc.stderr[-2000:]
     return folders
@@ -88,8 +89,11 @@ def test_cracked_facets_and_dissipation_agree(study):
 
 def test_quasi_static_case_agrees(tmp_path):
     """The same small L at the paper's 0.25 mm/s: YADE by mass scaling (run at 0.01 m/s), lattice_ref
-    by its static solver, past the peak: the peak loads agree."""
-    folders = _run_group(str(tmp_path), "crosscheck", rate=2.5e-4)
+    by its static solver, past the peak: the peak loads agree. The runs end at 0.15 mm, not the
+    study's 0.4 mm: past the peak (at 0.07 mm; the load is down to 61 % at 0.15 mm), at half the
+    CPU time (28 against 58 s). lattice_ref's peak is that of the run to 0.4 mm bit for bit;
+    YADE's differs by 0.03 %, its rows being every steps / ROWS steps (yade_scripts/facetlaw.py)."""
+    folders = _run_group(str(tmp_path), "crosscheck", rate=2.5e-4, extra=("--u-end", "1.5e-4"))
     a, b = (read_results(folders[i]) for i in sorted(folders, key=lambda i: not i.startswith("yade")))
     pa, pb = a["run"]["peak_force_N"], b["run"]["peak_force_N"]
     print(f"\nquasi-static peaks: YADE (mass-scaled) {pa:.2f} N at {1e3 * a['run']['disp_at_peak_m']:.4f} "
