@@ -90,9 +90,10 @@ def test_cracked_facets_and_dissipation_agree(study):
 def test_quasi_static_case_agrees(tmp_path):
     """The same small L at the paper's 0.25 mm/s: YADE by mass scaling (run at 0.01 m/s), lattice_ref
     by its static solver, past the peak: the peak loads agree. The runs end at 0.15 mm, not the
-    study's 0.4 mm: past the peak (at 0.07 mm; the load is down to 61 % at 0.15 mm), at half the
-    CPU time (28 against 58 s). lattice_ref's peak is that of the run to 0.4 mm bit for bit;
-    YADE's differs by 0.03 %, its rows being every steps / ROWS steps (yade_scripts/facetlaw.py)."""
+    study's 0.4 mm: past the peak (at 0.07 mm; the load is down to 61 % at 0.15 mm), in half the
+    time (14.5 against 30.3 s on idle cores). lattice_ref's peak is that of the run to 0.4 mm bit
+    for bit; YADE's differs by 0.03 %, its rows being every steps / ROWS steps
+    (yade_scripts/facetlaw.py)."""
     folders = _run_group(str(tmp_path), "crosscheck", rate=2.5e-4, extra=("--u-end", "1.5e-4"))
     a, b = (read_results(folders[i]) for i in sorted(folders, key=lambda i: not i.startswith("yade")))
     pa, pb = a["run"]["peak_force_N"], b["run"]["peak_force_N"]
